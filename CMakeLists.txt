@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.18)  # FindOpenVDB.cmake needs 3.18
+project(rangequad VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RANGEQUAD_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(RANGEQUAD_BUILD_BENCHMARKS "Build the benchmark tools" ON)
+
+# Debian ships only a find module for OpenVDB; its folder also holds stale FindTBB/FindOpenEXR
+# modules, so config packages must win (see ../shared/BUILD-NOTES.md).
+set(CMAKE_FIND_PACKAGE_PREFER_CONFIG ON)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
+find_package(TBB 2021 REQUIRED COMPONENTS tbb)
+find_package(Imath 3 REQUIRED)
+find_package(OpenEXR 3 REQUIRED)
+find_package(OpenVDB 10 REQUIRED COMPONENTS openvdb)
+find_package(embree 3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+# The library: one folder per pipeline stage under src/, public headers under include/rangequad/.
+file(GLOB_RECURSE RANGEQUAD_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(rangequad_lib ${RANGEQUAD_SOURCES})
+set_target_properties(rangequad_lib PROPERTIES OUTPUT_NAME rangequad POSITION_INDEPENDENT_CODE ON)
+target_include_directories(rangequad_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(rangequad_lib
+  PUBLIC Eigen3::Eigen TBB::tbb
+  PRIVATE OpenVDB::openvdb embree OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json
+          ZLIB::ZLIB Threads::Threads)
+target_compile_options(rangequad_lib PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
+
+add_executable(rangequad tools/rangequad.cpp)
+target_link_libraries(rangequad PRIVATE rangequad_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+if(RANGEQUAD_BUILD_BENCHMARKS)
+  add_executable(rangequad_bench tools/bench_acquire.cpp)
+  target_link_libraries(rangequad_bench PRIVATE rangequad_lib)
+endif()
+
+if(RANGEQUAD_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB RANGEQUAD_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(rangequad_tests ${RANGEQUAD_TEST_SOURCES})
+  target_link_libraries(rangequad_tests PRIVATE rangequad_lib GTest::gtest GTest::gtest_main
+                        nlohmann_json::nlohmann_json)
+  # Tests never depend on the working directory: data paths are fixed here.
+  target_compile_definitions(rangequad_tests PRIVATE
+    RQ_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
+    RQ_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes-data"
+    RQ_CLI_PATH="$<TARGET_FILE:rangequad>")
+  add_dependencies(rangequad_tests rangequad)
+  gtest_discover_tests(rangequad_tests DISCOVERY_TIMEOUT 60)
+endif()
