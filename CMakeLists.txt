@@ -28,7 +28,7 @@ find_package(Threads REQUIRED)
 
 # The library: one folder per pipeline stage under src/, public headers under include/rangequad/.
 file(GLOB_RECURSE RANGEQUAD_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(rangequad_lib ${RANGEQUAD_SOURCES})
+add_library(rangequad_lib STATIC ${RANGEQUAD_SOURCES})
 set_target_properties(rangequad_lib PROPERTIES OUTPUT_NAME rangequad POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rangequad_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(rangequad_lib

@@ -1,0 +1,48 @@
+#pragma once
+// Acquisition: renders a scene source into a set of orthographic range images, recording every hit along
+// every ray (the paper's depth peeling, Sec. 7 "Producing artificial range images").
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rangequad/core/range_image.h"
+#include "rangequad/scene/scene_source.h"
+
+namespace rangequad {
+
+struct AcquisitionOptions {
+    // 26: the face, edge and corner directions of the 3x3x3 cube (no surface normal is more than about 28
+    // degrees from a view); any other count: directions spread uniformly over the sphere (Fibonacci lattice).
+    int views = 26;
+    // Pixels across the longest side of the scene's bounding box (the paper used 150-200). Every view has the
+    // same pixel spacing; each image covers the projection of the bounds plus the margin.
+    int resolution = 200;
+    // Extra border around the bounds, relative to the longest side.
+    double margin = 0.05;
+    // Hits beyond this many per pixel are dropped (and counted); 0 = keep all.
+    int max_hits_per_pixel = 0;
+    // Progress callback: (views done, views in all). Called from the calling thread between views.
+    std::function<void(int, int)> progress;
+};
+
+struct AcquisitionReport {
+    size_t rays = 0;
+    size_t hits = 0;
+    size_t dropped_hits = 0;   // beyond max_hits_per_pixel
+    size_t unpaired_rays = 0;  // rays whose hits do not alternate enter / leave
+    double pixel_spacing = 0.0;
+    double seconds = 0.0;
+};
+
+// The view directions used for `count` views (unit vectors, in a fixed order).
+std::vector<Vec3> view_directions(int count);
+
+// The orthographic camera of view direction `direction` for a scene of `bounds` (see AcquisitionOptions).
+Camera orthographic_view_camera(const Box3& bounds, const Vec3& direction, const AcquisitionOptions& options);
+
+// Renders `source`. The result does not depend on the number of threads. Throws InputError for invalid
+// options (naming the option) and for a source with empty or unbounded bounds.
+RangeImageSet acquire_range_images(const SceneSource& source, const AcquisitionOptions& options = {},
+                                   AcquisitionReport* report = nullptr);
+
+}  // namespace rangequad

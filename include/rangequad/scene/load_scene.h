@@ -1,0 +1,34 @@
+#pragma once
+// Opening any scene input by its kind: a JSON scene file, an OpenVDB grid, a triangle mesh.
+#include <memory>
+#include <string>
+
+#include "rangequad/scene/csg_source.h"
+#include "rangequad/scene/mesh_source.h"
+#include "rangequad/scene/scene_file.h"
+#include "rangequad/scene/vdb_source.h"
+
+namespace rangequad {
+
+enum class SceneKind { SceneFile, Vdb, Mesh, Unknown };
+
+// By extension: .json, .vdb, .obj/.ply/.stl/.off (any case).
+SceneKind scene_kind_of(const std::string& path);
+
+struct SceneLoadOptions {
+    VdbSourceOptions vdb;
+    MeshSourceOptions mesh;
+    CsgSourceOptions csg;
+};
+
+struct LoadedScene {
+    std::unique_ptr<SceneSource> source;
+    SceneAcquisitionSettings acquisition;  // only scene files carry settings
+    std::string name;
+};
+
+// Opens `path` (or the built-in default scene when path is empty). Throws InputError for an unknown kind
+// (naming the extensions it knows) and whatever the source's loader throws.
+LoadedScene load_scene(const std::string& path, const SceneLoadOptions& options = {});
+
+}  // namespace rangequad

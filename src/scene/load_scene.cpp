@@ -1,0 +1,47 @@
+#include "rangequad/scene/load_scene.h"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+
+#include "rangequad/core/error.h"
+#include "rangequad/io/mesh_io.h"
+
+namespace rangequad {
+
+SceneKind scene_kind_of(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".json") return SceneKind::SceneFile;
+    if (ext == ".vdb") return SceneKind::Vdb;
+    if (is_mesh_path(path)) return SceneKind::Mesh;
+    return SceneKind::Unknown;
+}
+
+LoadedScene load_scene(const std::string& path, const SceneLoadOptions& options) {
+    LoadedScene out;
+    if (path.empty()) {
+        SceneFile scene = parse_scene_json(default_scene_json(), "<default scene>");
+        out.source = std::make_unique<CsgSource>(scene.root, scene.name, options.csg);
+        out.acquisition = scene.acquisition;
+        out.name = scene.name;
+        return out;
+    }
+    out.name = std::filesystem::path(path).stem().string();
+    switch (scene_kind_of(path)) {
+        case SceneKind::SceneFile: {
+            SceneFile scene = read_scene_file(path);
+            out.source = std::make_unique<CsgSource>(scene.root, path, options.csg);
+            out.acquisition = scene.acquisition;
+            out.name = scene.name;
+            return out;
+        }
+        case SceneKind::Vdb: out.source = load_vdb_source(path, options.vdb); return out;
+        case SceneKind::Mesh: out.source = load_mesh_source(path, options.mesh); return out;
+        case SceneKind::Unknown: break;
+    }
+    throw InputError(path + ": unknown input kind (expected a scene .json, a .vdb grid, a mesh .obj/.ply/.stl/.off, "
+                            "or range images .exr/.pfm)");
+}
+
+}  // namespace rangequad
