@@ -60,11 +60,30 @@ void CsgSource::intersect_all(const Ray& ray, double t_min, double t_max, std::v
     const double min_step = options_.min_feature * diagonal_;
     const double tol = options_.root_tolerance * diagonal_;
 
+    // Relaxed sphere tracing (after Keinert et al. 2014): try a step longer than |f0|, predicted from the
+    // slope seen so far, and keep it only if the unbounding spheres at both ends still cover the step
+    // (|f0| + |f1| >= step) and the sign did not change; a covered step can hide no surface, so the march
+    // stays as safe as plain sphere tracing. Otherwise the safe step max(|f0|, min_step) is taken.
     double t0 = lo;
     double f0 = f.evaluate(ray.at(t0));
+    double slope = 0.0;  // d|f|/dt estimated from the last step (-1 approaching head-on, +1 leaving)
     while (t0 < hi) {
-        const double t1 = std::min(t0 + std::max(std::abs(f0), min_step), hi);
-        const double f1 = f.evaluate(ray.at(t1));
+        const double safe = std::max(std::abs(f0), min_step);
+        double t1, f1;
+        const double omega = std::clamp(0.9 * 2.0 / (1.0 - std::min(slope, 0.95)), 1.0, 8.0);
+        const double relaxed = std::abs(f0) * omega;
+        if (relaxed > safe) {
+            t1 = std::min(t0 + relaxed, hi);
+            f1 = f.evaluate(ray.at(t1));
+            if ((f0 < 0.0) != (f1 < 0.0) || std::abs(f0) + std::abs(f1) < t1 - t0) {
+                t1 = std::min(t0 + safe, hi);
+                f1 = f.evaluate(ray.at(t1));
+            }
+        } else {
+            t1 = std::min(t0 + safe, hi);
+            f1 = f.evaluate(ray.at(t1));
+        }
+        if (t1 > t0) slope = (std::abs(f1) - std::abs(f0)) / (t1 - t0);
         if ((f0 < 0.0) != (f1 < 0.0)) {
             // Bracketed a crossing in [t0, t1]: Illinois (modified regula falsi), safe and superlinear.
             double a = t0, fa = f0, b = t1, fb = f1;

@@ -18,7 +18,7 @@ struct CsgSourceOptions {
     // Smallest feature (along a ray) that is guaranteed to be found, relative to the bounding-box diagonal.
     double min_feature = 1e-5;
     // Roots are refined to this, relative to the bounding-box diagonal.
-    double root_tolerance = 1e-10;
+    double root_tolerance = 1e-9;
 };
 
 class CsgSource final : public SceneSource {
