@@ -24,13 +24,45 @@ struct VdbSourceOptions {
     InsideSide inside = InsideSide::Auto;
 };
 
+// Loads one FloatGrid (options.grid_name, else the first FloatGrid in the file) as a scene source whose surface
+// is the iso surface of the grid's trilinear interpolant (index space, voxel values at integer coordinates).
+//
+// Iso value: options.iso; else 0 for level sets; else float/double/int/string grid (then file) metadata named
+// "isovalue", "iso_value", "iso", "isolevel" or "iso_level" (case and '_'/'-'/' ' ignored).
+// Inside side: options.inside; else Below for level sets; else a string metadata "inside" (or "inside_side")
+// that says "value > isovalue" / "above" (Above) or "value < isovalue" / "below" (Below); else Above.
+// The grid's transform must be linear (any affine map, non-uniform voxels included); frustum maps are refused.
+//
+// The source (SceneSource contract, thread-safe; the grid is read-only and every query uses its own accessors):
+// - intersect_all: every sign change of f = value - iso along the ray. The ray is walked cell by cell (cells
+//   between 8 voxel centres) through the leaf nodes and active tiles it crosses; in each cell f is a cubic in t,
+//   split at its extrema and every bracketed root refined to ~1e-6 voxel, so thin features and double crossings
+//   inside one cell are found, and a crossing exactly on a sample or cell face is reported once. Inactive
+//   regions between leaves are assumed to hold one sign (true for a valid level set or a pruned density grid);
+//   a sign change across such a gap is still found, an even number of changes inside a gap is not.
+//   Normals: gradient of the trilinearly interpolated central differences, mapped to world space by the
+//   inverse-transpose of the transform, out of the solid. At grazing hits where that smoothed normal disagrees
+//   with the crossing direction it is mirrored across the plane normal to the ray, so hits always alternate.
+// - has_distance(): true for level sets only. signed_distance is the interpolated (value - iso), negated for
+//   inside=Above; beyond the narrow band it is +-background (a bound, not the distance). closest_point
+//   projects by Newton steps; from beyond the narrow band it starts at the nearest surface voxel (a linear scan,
+//   slow, exact to about a voxel).
+// - bounds(): level sets: the world box of the active voxels. Other grids: the world box of the voxels on the
+//   inside side, expanded by one voxel (the whole tree's box if the background itself is inside).
+//
 // Throws InputError (no float grid, no grid of that name, a scalar grid with no iso value, an iso value the
-// grid never crosses) or IoError (missing or unreadable file), naming the file.
+// grid never crosses, a frustum transform, unintelligible "inside" metadata) or IoError (missing or unreadable
+// file), naming the file.
 std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbSourceOptions& options = {});
 
 // Samples `signed_distance` over `bounds` on a grid of `voxel_size` and writes it as an OpenVDB FloatGrid of
 // class level set (narrow band of `half_width_voxels` voxels each side, background = half width in world
 // units) named `grid_name`. Atomic. Used to build .vdb scenes from analytic ones.
+// Samples densely (in parallel) at voxel centres index * voxel_size over `bounds` grown by half_width + 1 voxels;
+// everything outside that box is outside (+background), so `bounds` must contain the solid. Voxels with
+// |distance| < half width are active, the rest become inactive +-background tiles (pruned level set).
+// Throws InputError (voxel_size or half_width_voxels not positive, empty bounds, more than 2^31 samples, a
+// NaN distance) or IoError (cannot write), naming the function or the file.
 void write_level_set_vdb(const std::function<double(const Vec3&)>& signed_distance, const Box3& bounds,
                          double voxel_size, const std::string& path, const std::string& grid_name = "surface",
                          double half_width_voxels = 3.0);
