@@ -51,8 +51,9 @@ if(RANGEQUAD_BUILD_TESTS)
   include(GoogleTest)
   file(GLOB RANGEQUAD_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*.cpp)
   add_executable(rangequad_tests ${RANGEQUAD_TEST_SOURCES})
+  # zlib: the PNG tests inflate the written images to check their pixels.
   target_link_libraries(rangequad_tests PRIVATE rangequad_lib GTest::gtest GTest::gtest_main
-                        nlohmann_json::nlohmann_json)
+                        nlohmann_json::nlohmann_json ZLIB::ZLIB)
   # Tests never depend on the working directory: data paths are fixed here.
   target_compile_definitions(rangequad_tests PRIVATE
     RQ_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"

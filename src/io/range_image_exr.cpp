@@ -1,0 +1,521 @@
+// OpenEXR range images: our deep multi-part layout (written and read bit-exactly) and flat / deep depth
+// images made elsewhere. OpenEXR stays inside this file.
+//
+// Our layout, one part per view (docs/range-image-input.md, "Files written by rangequad"):
+//   part name "view<index>", type deepscanline, ZIPS compression, data window = (0, 0) - (width - 1,
+//   height - 1) (the view's image), display window = the union of all views' data windows (OpenEXR wants
+//   the same display window in every part); pixel (u, v) is EXR pixel x = u, y = v (top row first). Per pixel one deep
+//   sample per hit, front to back, channels Z and (if the view has normals) N.X, N.Y, N.Z, all FLOAT.
+//   Attributes:
+//     rangequad:format_version  int     1
+//     rangequad:view_index      int     the view's index
+//     rangequad:view_name       string
+//     rangequad:projection      string  "orthographic" / "pinhole"
+//     rangequad:depth_kind      string  "z_depth" / "ray_distance"
+//     rangequad:pixel_spacing, rangequad:fx, rangequad:fy, rangequad:cx, rangequad:cy   double
+//     rangequad:world_from_camera  M44d  stored TRANSPOSED, in Imath's row-vector convention:
+//                                        m[i][j] = world_from_camera(j, i), so world = [camera point, 1] * m in
+//                                        Imath (m[3][0..2] is the camera position). Exact: no arithmetic.
+//     rangequad:source          string  the set's source
+//     worldToCamera             M44f    standard OpenEXR attribute for other tools: Imath row-vector convention,
+//                                        into OpenEXR's camera frame (x right, y UP, z forward), i.e. our camera
+//                                        frame with y negated. Informational: never read back.
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <numeric>
+
+#include <Iex.h>
+#include <ImfChannelList.h>
+#include <ImfDeepFrameBuffer.h>
+#include <ImfDeepScanLineInputPart.h>
+#include <ImfDeepScanLineOutputPart.h>
+#include <ImfDeepTiledInputPart.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputPart.h>
+#include <ImfIntAttribute.h>
+#include <ImfMatrixAttribute.h>
+#include <ImfMultiPartInputFile.h>
+#include <ImfMultiPartOutputFile.h>
+#include <ImfPartType.h>
+#include <ImfStandardAttributes.h>
+#include <ImfStringAttribute.h>
+
+#include "range_image_io_internal.h"
+#include "rangequad/core/atomic_file.h"
+#include "rangequad/core/error.h"
+#include "rangequad/io/range_image_io.h"
+
+namespace rangequad {
+
+namespace {
+
+constexpr const char* kPrefix = "rangequad:";
+std::string attr(const char* name) { return std::string(kPrefix) + name; }
+
+// OpenEXR addresses a frame buffer by the pointer of pixel (0, 0); our arrays start at the data window's corner.
+char* origin_base(const void* data, const Imath::Box2i& window, size_t x_stride) {
+    const intptr_t offset = (intptr_t(window.min.y) * intptr_t(window.max.x - window.min.x + 1) + window.min.x) *
+                            intptr_t(x_stride);
+    return reinterpret_cast<char*>(reinterpret_cast<intptr_t>(data) - offset);
+}
+
+Imath::M44d to_imath_transposed(const Mat4& m) {
+    Imath::M44d out;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) out[i][j] = m(j, i);
+    return out;
+}
+
+Mat4 from_imath_transposed(const Imath::M44d& m) {
+    Mat4 out;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) out(j, i) = m[i][j];
+    return out;
+}
+
+Imath::M44f exr_world_to_camera(const Mat4& world_from_camera) {
+    const Mat3 r = world_from_camera.topLeftCorner<3, 3>();
+    Mat4 camera_from_world = Mat4::Identity();
+    camera_from_world.topLeftCorner<3, 3>() = r.transpose();
+    camera_from_world.topRightCorner<3, 1>() = -r.transpose() * world_from_camera.topRightCorner<3, 1>();
+    camera_from_world.row(1) *= -1.0;  // OpenCV y down -> OpenEXR y up
+    Imath::M44f out;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) out[i][j] = float(camera_from_world(j, i));
+    return out;
+}
+
+void check_view_for_writing(const RangeView& view, size_t index) {
+    const std::string where = "write_range_images_exr: view " + std::to_string(index);
+    view.camera.validate(where);
+    if (view.sample_offset.empty()) {
+        if (!view.depth.empty()) throw InputError(where + ": samples without sample_offset");
+        return;
+    }
+    view.validate(where);
+}
+
+}  // namespace
+
+void write_range_images_exr(const RangeImageSet& set, const std::string& path) {
+    if (set.views.empty())
+        throw InputError("write_range_images_exr: " + path + ": the set has no views (an EXR file needs a part)");
+    for (size_t i = 0; i < set.views.size(); ++i) check_view_for_writing(set.views[i], i);
+
+    // OpenEXR requires one display window for all parts of a file: the union of the views' images. Each
+    // part's data window is its own image.
+    Imath::Box2i display;
+    for (const RangeView& view : set.views)
+        display.extendBy(Imath::Box2i(Imath::V2i(0, 0), Imath::V2i(view.width() - 1, view.height() - 1)));
+    std::vector<Imf::Header> headers;
+    for (size_t i = 0; i < set.views.size(); ++i) {
+        const RangeView& view = set.views[i];
+        const Camera& cam = view.camera;
+        const Imath::Box2i window(Imath::V2i(0, 0), Imath::V2i(cam.width - 1, cam.height - 1));
+        Imf::Header h(display, window);
+        h.setName("view" + std::to_string(i));
+        h.setType(Imf::DEEPSCANLINE);
+        h.compression() = Imf::ZIPS_COMPRESSION;
+        h.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+        if (view.has_normals())
+            for (const char* n : {"N.X", "N.Y", "N.Z"}) h.channels().insert(n, Imf::Channel(Imf::FLOAT));
+        h.insert(attr("format_version"), Imf::IntAttribute(1));
+        h.insert(attr("view_index"), Imf::IntAttribute(view.view_index));
+        h.insert(attr("view_name"), Imf::StringAttribute(view.name));
+        h.insert(attr("projection"), Imf::StringAttribute(to_string(cam.projection)));
+        h.insert(attr("depth_kind"), Imf::StringAttribute(to_string(cam.depth_kind)));
+        h.insert(attr("pixel_spacing"), Imf::DoubleAttribute(cam.pixel_spacing));
+        h.insert(attr("fx"), Imf::DoubleAttribute(cam.fx));
+        h.insert(attr("fy"), Imf::DoubleAttribute(cam.fy));
+        h.insert(attr("cx"), Imf::DoubleAttribute(cam.cx));
+        h.insert(attr("cy"), Imf::DoubleAttribute(cam.cy));
+        h.insert(attr("world_from_camera"), Imf::M44dAttribute(to_imath_transposed(cam.world_from_camera)));
+        h.insert(attr("source"), Imf::StringAttribute(set.source));
+        Imf::addWorldToCamera(h, exr_world_to_camera(cam.world_from_camera));
+        headers.push_back(h);
+    }
+
+    write_file_atomically(path, [&](const std::string& temp) {
+        try {
+            Imf::MultiPartOutputFile file(temp.c_str(), headers.data(), int(headers.size()));
+            for (size_t i = 0; i < set.views.size(); ++i) {
+                const RangeView& view = set.views[i];
+                const size_t w = size_t(view.width()), pixels = view.pixel_count();
+                std::vector<unsigned> counts(pixels, 0);
+                std::vector<const float*> z(pixels, nullptr);
+                std::array<std::vector<const float*>, 3> n;
+                if (view.has_normals())
+                    for (auto& c : n) c.assign(pixels, nullptr);
+                if (!view.sample_offset.empty())
+                    for (size_t p = 0; p < pixels; ++p) {
+                        const uint32_t s = view.sample_offset[p];
+                        counts[p] = view.sample_offset[p + 1] - s;
+                        if (counts[p] == 0) continue;
+                        z[p] = view.depth.data() + s;
+                        if (view.has_normals())
+                            for (int c = 0; c < 3; ++c) n[c][p] = view.normal[s].data() + c;
+                    }
+                Imf::DeepFrameBuffer fb;
+                fb.insertSampleCountSlice(
+                    Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data()), sizeof(unsigned), sizeof(unsigned) * w));
+                fb.insert("Z", Imf::DeepSlice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float*),
+                                              sizeof(float*) * w, sizeof(float)));
+                if (view.has_normals()) {
+                    const char* names[3] = {"N.X", "N.Y", "N.Z"};
+                    for (int c = 0; c < 3; ++c)
+                        fb.insert(names[c], Imf::DeepSlice(Imf::FLOAT, reinterpret_cast<char*>(n[c].data()),
+                                                           sizeof(float*), sizeof(float*) * w, sizeof(Vec3f)));
+                }
+                Imf::DeepScanLineOutputPart part(file, int(i));
+                part.setFrameBuffer(fb);
+                part.writePixels(view.height());
+            }
+        } catch (const Iex::BaseExc& e) {
+            throw IoError(path + ": cannot write the EXR file (" + e.what() + ")");
+        }
+    });
+}
+
+namespace io_detail {
+
+namespace {
+
+// Everything one part needs to become a view.
+struct PartContext {
+    const std::string& path;
+    std::string where;  // "FILE: part 1 ('view1')"
+    const Imf::Header& header;
+    Imath::Box2i display, data;
+    Imath::Box2i image;  // the pixels of the view: the data window for our parts, else the display window
+};
+
+template <class A>
+const A* typed(const Imf::Header& h, const std::string& name, const std::string& where, bool required) {
+    if (const A* a = h.findTypedAttribute<A>(name)) return a;
+    if (required) {
+        if (h.find(name) != h.end())
+            throw InputError(where + ": attribute '" + name + "' has type " + h[name].typeName() + ", expected " +
+                             A::staticTypeName());
+        throw InputError(where + ": attribute '" + name + "' is missing");
+    }
+    return nullptr;
+}
+
+// The camera from our attributes; throws InputError naming the attribute.
+Camera camera_from_attributes(const PartContext& part) {
+    const Imf::Header& h = part.header;
+    Camera cam;
+    const std::string projection = typed<Imf::StringAttribute>(h, attr("projection"), part.where, true)->value();
+    if (projection == "orthographic")
+        cam.projection = Projection::Orthographic;
+    else if (projection == "pinhole")
+        cam.projection = Projection::Pinhole;
+    else
+        throw InputError(part.where + ": attribute 'rangequad:projection' must be \"orthographic\" or \"pinhole\", got \"" +
+                         projection + "\"");
+    const std::string depth = typed<Imf::StringAttribute>(h, attr("depth_kind"), part.where, true)->value();
+    if (depth == "z_depth")
+        cam.depth_kind = DepthKind::ZDepth;
+    else if (depth == "ray_distance")
+        cam.depth_kind = DepthKind::RayDistance;
+    else
+        throw InputError(part.where + ": attribute 'rangequad:depth_kind' must be \"z_depth\" or \"ray_distance\", got \"" +
+                         depth + "\"");
+    auto number = [&](const char* name) { return typed<Imf::DoubleAttribute>(h, attr(name), part.where, true)->value(); };
+    cam.pixel_spacing = number("pixel_spacing");
+    cam.fx = number("fx");
+    cam.fy = number("fy");
+    cam.cx = number("cx");
+    cam.cy = number("cy");
+    cam.world_from_camera =
+        from_imath_transposed(typed<Imf::M44dAttribute>(h, attr("world_from_camera"), part.where, true)->value());
+    // Our parts: the image is the data window (the display window is shared by all parts).
+    if (part.data.min != Imath::V2i(0, 0))
+        throw InputError(part.where + ": a rangequad part's data window must start at (0, 0)");
+    cam.width = part.data.max.x + 1;
+    cam.height = part.data.max.y + 1;
+    return cam;
+}
+
+struct Sample {
+    float depth;
+    Vec3f normal;
+};
+
+// Turns per-pixel sample lists of the data window into a view over the display window, dropping invalid
+// depths and sorting each pixel's samples by depth (stable: equal depths keep the file order).
+template <class PixelSamples>  // void(size_t data_pixel, std::vector<Sample>& out)
+RangeView build_view(const PartContext& part, const Camera& camera, bool normals, float invalid_value,
+                     const PixelSamples& samples_of, const std::string& name) {
+    RangeViewBuilder builder(camera);
+    const int dw = part.data.max.x - part.data.min.x + 1;
+    std::vector<Sample> samples;
+    for (int v = 0; v < camera.height; ++v) {
+        const int y = v + part.image.min.y;
+        if (y < part.data.min.y || y > part.data.max.y) continue;
+        for (int u = 0; u < camera.width; ++u) {
+            const int x = u + part.image.min.x;
+            if (x < part.data.min.x || x > part.data.max.x) continue;
+            samples.clear();
+            samples_of(size_t(y - part.data.min.y) * size_t(dw) + size_t(x - part.data.min.x), samples);
+            samples.erase(std::remove_if(samples.begin(), samples.end(),
+                                         [&](const Sample& s) { return !is_valid_depth(s.depth, invalid_value); }),
+                          samples.end());
+            if (samples.empty()) continue;
+            std::stable_sort(samples.begin(), samples.end(),
+                             [](const Sample& a, const Sample& b) { return a.depth < b.depth; });
+            builder.begin_pixel(size_t(v) * size_t(camera.width) + size_t(u));
+            for (const Sample& s : samples) {
+                if (normals)
+                    builder.add_sample(s.depth, s.normal);
+                else
+                    builder.add_sample(s.depth);
+            }
+        }
+    }
+    return builder.finish(0, name);
+}
+
+// The names of the three normal channels with `prefix` ("" or "3."), if all exist.
+bool normal_channels(const Imf::ChannelList& channels, const std::string& prefix, std::array<std::string, 3>& out) {
+    for (const char* axes : {"XYZ", "xyz"}) {
+        bool all = true;
+        for (int c = 0; c < 3; ++c) {
+            out[c] = prefix + "N." + axes[c];
+            all = all && channels.findChannel(out[c]) != nullptr;
+        }
+        if (all) return true;
+    }
+    return false;
+}
+
+RangeView read_deep_part(Imf::MultiPartInputFile& file, int index, const PartContext& part, const Camera& camera,
+                         float invalid_value, const std::string& name, bool tiled) {
+    const Imf::ChannelList& channels = part.header.channels();
+    std::string z_name = channels.findChannel("Z") ? "Z" : channels.findChannel("depth") ? "depth" : "";
+    if (z_name.empty()) throw InputError(part.where + ": deep part has no depth channel 'Z'");
+    std::array<std::string, 3> n_names;
+    const bool normals = normal_channels(channels, "", n_names);
+
+    const Imath::Box2i& dw = part.data;
+    const size_t w = size_t(dw.max.x - dw.min.x + 1), pixels = w * size_t(dw.max.y - dw.min.y + 1);
+    std::vector<unsigned> counts(pixels, 0);
+    std::vector<float*> z_ptr(pixels, nullptr);
+    std::array<std::vector<float*>, 3> n_ptr;
+    Imf::DeepFrameBuffer fb;
+    fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, origin_base(counts.data(), dw, sizeof(unsigned)), sizeof(unsigned),
+                                         sizeof(unsigned) * w));
+    fb.insert(z_name, Imf::DeepSlice(Imf::FLOAT, origin_base(z_ptr.data(), dw, sizeof(float*)), sizeof(float*),
+                                     sizeof(float*) * w, sizeof(float)));
+    if (normals)
+        for (int c = 0; c < 3; ++c) {
+            n_ptr[c].assign(pixels, nullptr);
+            fb.insert(n_names[c], Imf::DeepSlice(Imf::FLOAT, origin_base(n_ptr[c].data(), dw, sizeof(float*)),
+                                                 sizeof(float*), sizeof(float*) * w, sizeof(float)));
+        }
+
+    std::vector<float> z;
+    std::array<std::vector<float>, 3> n;
+    auto allocate = [&] {
+        const size_t total = std::accumulate(counts.begin(), counts.end(), size_t(0));
+        z.resize(total);
+        if (normals)
+            for (auto& c : n) c.resize(total);
+        size_t s = 0;
+        for (size_t p = 0; p < pixels; s += counts[p], ++p) {
+            z_ptr[p] = z.data() + s;
+            if (normals)
+                for (int c = 0; c < 3; ++c) n_ptr[c][p] = n[c].data() + s;
+        }
+    };
+    if (tiled) {
+        Imf::DeepTiledInputPart in(file, index);
+        in.setFrameBuffer(fb);
+        const int tx = in.numXTiles(0) - 1, ty = in.numYTiles(0) - 1;
+        in.readPixelSampleCounts(0, tx, 0, ty);
+        allocate();
+        in.readTiles(0, tx, 0, ty);
+    } else {
+        Imf::DeepScanLineInputPart in(file, index);
+        in.setFrameBuffer(fb);
+        in.readPixelSampleCounts(dw.min.y, dw.max.y);
+        allocate();
+        in.readPixels(dw.min.y, dw.max.y);
+    }
+
+    std::vector<size_t> first(pixels + 1, 0);
+    for (size_t p = 0; p < pixels; ++p) first[p + 1] = first[p] + counts[p];
+    return build_view(
+        part, camera, normals, invalid_value,
+        [&](size_t p, std::vector<Sample>& out) {
+            for (size_t s = first[p]; s < first[p + 1]; ++s)
+                out.push_back({z[s], normals ? Vec3f(n[0][s], n[1][s], n[2][s]) : Vec3f::Zero()});
+        },
+        name);
+}
+
+// A hit layer of a flat part: its depth channel and, if present, its normal channels.
+struct FlatLayer {
+    std::string depth;
+    std::array<std::string, 3> normal;
+    bool has_normals = false;
+};
+
+std::vector<FlatLayer> flat_layers(const Imf::ChannelList& channels) {
+    std::vector<FlatLayer> layers;
+    const bool has_z = channels.findChannel("Z") != nullptr;
+    for (auto it = channels.begin(); it != channels.end(); ++it) {
+        const std::string name = it.name();
+        FlatLayer layer;
+        std::string normal_prefix;
+        bool normals_possible = true;
+        if (name == "Z" || (!has_z && (name == "depth" || name == "Depth"))) {
+            normal_prefix = "";
+        } else if (name.size() > 1 && name[0] == 'Z' &&
+                   std::all_of(name.begin() + 1, name.end(), [](char c) { return std::isdigit((unsigned char)c); })) {
+            normals_possible = false;  // "Z1", "Z2": no agreed normal naming
+        } else if (name.size() > 2 && name.compare(name.size() - 2, 2, ".Z") == 0) {
+            normal_prefix = name.substr(0, name.size() - 1);  // "3.Z" -> "3."
+        } else if (name.size() > 6 && name.compare(name.size() - 6, 6, ".depth") == 0) {
+            normal_prefix = name.substr(0, name.size() - 5);
+        } else {
+            continue;
+        }
+        layer.depth = name;
+        layer.has_normals = normals_possible && normal_channels(channels, normal_prefix, layer.normal);
+        layers.push_back(layer);
+    }
+    return layers;
+}
+
+RangeView read_flat_part(Imf::MultiPartInputFile& file, int index, const PartContext& part, const Camera& camera,
+                         float invalid_value, const std::string& name) {
+    const Imf::ChannelList& channels = part.header.channels();
+    const std::vector<FlatLayer> layers = flat_layers(channels);
+    if (layers.empty()) {
+        std::string list;
+        for (auto it = channels.begin(); it != channels.end(); ++it) list += (list.empty() ? "" : ", ") + std::string(it.name());
+        throw InputError(part.where + ": no depth channel (expected 'Z', 'depth', 'Z1'... or '<layer>.Z'); channels: " +
+                         list);
+    }
+    const bool normals = std::all_of(layers.begin(), layers.end(), [](const FlatLayer& l) { return l.has_normals; });
+
+    const Imath::Box2i& dw = part.data;
+    const size_t pixels = size_t(dw.max.x - dw.min.x + 1) * size_t(dw.max.y - dw.min.y + 1);
+    // Per layer: depth then (optionally) the three normal components.
+    std::vector<std::vector<float>> planes(layers.size() * (normals ? 4 : 1), std::vector<float>(pixels));
+    Imf::FrameBuffer fb;
+    for (size_t l = 0; l < layers.size(); ++l) {
+        const size_t base = l * (normals ? 4 : 1);
+        fb.insert(layers[l].depth, Imf::Slice::Make(Imf::FLOAT, planes[base].data(), dw));
+        if (normals)
+            for (int c = 0; c < 3; ++c)
+                fb.insert(layers[l].normal[c], Imf::Slice::Make(Imf::FLOAT, planes[base + 1 + c].data(), dw));
+    }
+    Imf::InputPart in(file, index);
+    in.setFrameBuffer(fb);
+    in.readPixels(dw.min.y, dw.max.y);
+
+    return build_view(
+        part, camera, normals, invalid_value,
+        [&](size_t p, std::vector<Sample>& out) {
+            for (size_t l = 0; l < layers.size(); ++l) {
+                const size_t base = l * (normals ? 4 : 1);
+                out.push_back({planes[base][p], normals ? Vec3f(planes[base + 1][p], planes[base + 2][p],
+                                                                planes[base + 3][p])
+                                                        : Vec3f::Zero()});
+            }
+        },
+        name);
+}
+
+RangeImageSet read_exr_parts(const std::string& path, const std::string& sidecar_path) {
+    Imf::MultiPartInputFile file(path.c_str());
+    const int parts = file.parts();
+    const std::string file_name = std::filesystem::path(path).filename().string();
+    RangeImageSet set;
+    set.source = path;
+    std::optional<Sidecar> sidecar;
+    bool sidecar_looked_up = false;
+
+    for (int i = 0; i < parts; ++i) {
+        const Imf::Header& h = file.header(i);
+        const std::string part_name = h.hasName() ? h.name() : "";
+        PartContext part{path, path + ": part " + std::to_string(i) + (part_name.empty() ? "" : " ('" + part_name + "')"),
+                         h, h.displayWindow(), h.dataWindow(), h.displayWindow()};
+        const std::string type = h.hasType() ? h.type() : (h.hasTileDescription() ? Imf::TILEDIMAGE : Imf::SCANLINEIMAGE);
+
+        Camera camera;
+        float invalid_value = 0.0f;
+        std::string name;
+        if (h.find(attr("projection")) != h.end()) {
+            camera = camera_from_attributes(part);
+            part.image = part.data;
+            // Our own files hold only real hits: depth 0 is a valid sample (only non-finite depths are dropped).
+            invalid_value = std::numeric_limits<float>::quiet_NaN();
+            if (auto* n = typed<Imf::StringAttribute>(h, attr("view_name"), part.where, false)) name = n->value();
+            if (i == 0)
+                if (auto* s = typed<Imf::StringAttribute>(h, attr("source"), part.where, false)) set.source = s->value();
+        } else {
+            if (!sidecar_looked_up) {
+                sidecar = find_sidecar(path, sidecar_path);
+                sidecar_looked_up = true;
+            }
+            if (!sidecar)
+                throw InputError(part.where + ": carries no rangequad camera attributes and there is no sidecar " +
+                                 std::filesystem::path(path).replace_extension(".json").string());
+            const int width = part.display.max.x - part.display.min.x + 1;
+            const int height = part.display.max.y - part.display.min.y + 1;
+            const SidecarCamera sc = sidecar->camera_for(size_t(i), size_t(parts), width, height, part.where);
+            camera = sc.camera;
+            const bool deep = Imf::isDeepData(type);
+            // Deep samples are explicit hits: only an explicitly given invalid value removes any.
+            invalid_value = deep && !sc.has_invalid_value ? std::numeric_limits<float>::quiet_NaN() : sc.invalid_value;
+            name = parts > 1 && !part_name.empty() ? file_name + ":" + part_name : file_name;
+        }
+        camera.validate(part.where);
+
+        RangeView view;
+        if (type == Imf::DEEPSCANLINE || type == Imf::DEEPTILE)
+            view = read_deep_part(file, i, part, camera, invalid_value, name, type == Imf::DEEPTILE);
+        else if (type == Imf::SCANLINEIMAGE || type == Imf::TILEDIMAGE)
+            view = read_flat_part(file, i, part, camera, invalid_value, name);
+        else
+            throw InputError(part.where + ": unsupported part type '" + type + "'");
+        view.view_index = int(set.views.size());
+        set.views.push_back(std::move(view));
+    }
+    return set;
+}
+
+}  // namespace
+
+RangeImageSet read_exr_file(const std::string& path, const std::string& sidecar_path) {
+    require_regular_file(path);
+    try {
+        return read_exr_parts(path, sidecar_path);
+    } catch (const Error&) {
+        throw;
+    } catch (const Iex::InputExc& e) {  // includes truncated files ("unexpected end of file")
+        throw IoError(path + ": cannot read the EXR file (" + e.what() + ")");
+    } catch (const Iex::IoExc& e) {
+        throw IoError(path + ": cannot read the EXR file (" + e.what() + ")");
+    } catch (const Iex::ErrnoExc& e) {
+        throw IoError(path + ": cannot read the EXR file (" + e.what() + ")");
+    } catch (const Iex::BaseExc& e) {
+        throw InputError(path + ": invalid EXR file (" + e.what() + ")");
+    } catch (const std::bad_alloc&) {
+        throw InputError(path + ": invalid EXR file (sizes too large to allocate)");
+    } catch (const std::exception& e) {
+        throw IoError(path + ": cannot read the EXR file (" + e.what() + ")");
+    }
+}
+
+}  // namespace io_detail
+}  // namespace rangequad
