@@ -203,6 +203,48 @@ TEST(RangeImageExr, RoundTripIsBitExact) {
         EXPECT_NE(bytes.find(s), std::string::npos) << s;
 }
 
+// A deep file from elsewhere: our file with the camera attribute renamed (same length, the header is not
+// compressed), so the reader must take the cameras from a sidecar with one entry per part.
+TEST(RangeImageExr, ForeignDeepWithPerPartSidecar) {
+    TempDir dir;
+    const rq::RangeImageSet set = synthetic_set();
+    const std::string ours = dir.file("ours.exr"), path = dir.file("deep.exr");
+    rq::write_range_images_exr(set, ours);
+    std::string bytes = read_bytes(ours);
+    size_t renamed = 0;
+    for (size_t at = bytes.find("rangequad:projection"); at != std::string::npos;
+         at = bytes.find("rangequad:projection", at + 1), ++renamed)
+        bytes[at + 19] = 'X';
+    ASSERT_EQ(renamed, 3u);
+    write_bytes(path, bytes);
+    write_bytes(dir.file("deep.json"), R"({"camera_model": "pinhole", "fx": 2, "fy": 3, "cx": 0.5, "cy": 0.25,
+        "views": [{"width": 5, "height": 4}, {"depth": "ray_distance"}, {"camera_model": "orthographic", "pixel_spacing": 0.5}]})");
+    const rq::RangeImageSet back = rq::read_range_images(path);
+    ASSERT_EQ(back.views.size(), 3u);
+    EXPECT_EQ(back.source, path);
+    for (size_t i = 0; i < 3; ++i) {
+        SCOPED_TRACE(i);
+        EXPECT_EQ(back.views[i].name, "deep.exr:view" + std::to_string(i));
+        // A foreign image is its display window: here the 5 x 4 shared by all parts; smaller data windows
+        // leave the rest without hits.
+        const rq::RangeView &a = set.views[i], &b = back.views[i];
+        ASSERT_EQ(b.width(), 5);
+        ASSERT_EQ(b.height(), 4);
+        for (int v = 0; v < 4; ++v)
+            for (int u = 0; u < 5; ++u)
+                EXPECT_EQ(b.hit_count(u, v), u < a.width() && v < a.height() ? a.hit_count(u, v) : 0) << u << "," << v;
+        expect_same_bits(b.depth, a.depth);
+        EXPECT_EQ(back.views[i].normal.size(), set.views[i].normal.size());
+    }
+    EXPECT_EQ(back.views[0].camera.fy, 3.0);
+    EXPECT_EQ(back.views[1].camera.depth_kind, rq::DepthKind::RayDistance);
+    EXPECT_EQ(back.views[2].camera.projection, rq::Projection::Orthographic);
+    EXPECT_EQ(back.views[2].camera.pixel_spacing, 0.5);
+    // Without the sidecar the file has no camera.
+    fs::remove(dir.file("deep.json"));
+    expect_error<rq::InputError>([&] { rq::read_range_images(path); }, {path, "part 0", "sidecar"});
+}
+
 TEST(RangeImageExr, TruncatedAndMissingFilesAreIoErrors) {
     TempDir dir;
     const std::string path = dir.file("set.exr"), cut = dir.file("cut.exr");
@@ -210,6 +252,7 @@ TEST(RangeImageExr, TruncatedAndMissingFilesAreIoErrors) {
     const std::string bytes = read_bytes(path);
     write_bytes(cut, bytes.substr(0, bytes.size() / 2));
     expect_error<rq::IoError>([&] { rq::read_range_images(cut); }, {cut});
+
     write_bytes(cut, bytes.substr(0, 20));  // cut inside the header
     expect_error<rq::IoError>([&] { rq::read_range_images(cut); }, {cut});
     const std::string missing = dir.file("nothing.exr");
@@ -386,21 +429,30 @@ TEST(RangeImagePfm, BunnyScan) {
     EXPECT_EQ(v.camera.world_from_camera(0, 3), 7.9951875);
     EXPECT_EQ(v.camera.world_from_camera(2, 0), -0.2940858488375231);
 
-    // Back-projected points against the bunny's bbox (MANIFEST.md). The camera looks roughly along world -z
-    // from +z, so it sees the x and y extents and the +z side; a flipped row order or an inverted pose moves
-    // those sides by far more than 5% of the diagonal.
+    // Back-projected points against the bunny's bbox (MANIFEST.md). Every point lies inside the bbox grown
+    // by 1% of its diagonal (the depth noise is sigma ~0.013, 0.1%). The camera looks roughly along world -z
+    // from +z, so it sees the x and y extents and the +z side: those the points reach within 5%.
+    // Measured: reading the rows top-to-bottom (no flip) puts points 0.45 below and 0.39 above the bbox in y.
     const rq::Box3 ref(rq::Vec3(-4.95847, -0.003149, -3.72983), rq::Vec3(4.94885, 9.65475, 3.81064));
-    const double tol = 0.05 * ref.diagonal().norm();
+    const double margin = 0.01 * ref.diagonal().norm(), reach = 0.05 * ref.diagonal().norm();
     const rq::Box3 got = set.sample_bounds();
     for (int a = 0; a < 3; ++a) {
-        EXPECT_GT(got.min()[a], ref.min()[a] - tol) << "axis " << a;
-        EXPECT_LT(got.max()[a], ref.max()[a] + tol) << "axis " << a;
+        EXPECT_GT(got.min()[a], ref.min()[a] - margin) << "axis " << a;
+        EXPECT_LT(got.max()[a], ref.max()[a] + margin) << "axis " << a;
     }
-    EXPECT_NEAR(got.min().x(), ref.min().x(), tol);
-    EXPECT_NEAR(got.max().x(), ref.max().x(), tol);
-    EXPECT_NEAR(got.min().y(), ref.min().y(), tol);
-    EXPECT_NEAR(got.max().y(), ref.max().y(), tol);
-    EXPECT_NEAR(got.max().z(), ref.max().z(), tol);
+    EXPECT_NEAR(got.min().x(), ref.min().x(), reach);
+    EXPECT_NEAR(got.max().x(), ref.max().x(), reach);
+    EXPECT_NEAR(got.min().y(), ref.min().y(), reach);
+    EXPECT_NEAR(got.max().y(), ref.max().y(), reach);
+    EXPECT_NEAR(got.max().z(), ref.max().z(), reach);
+    // Upright: the body (low y) has more visible surface than the ears, so the centroid sits below the
+    // middle of the bbox (measured 4.05 against 4.83; a vertical flip gives 6.09).
+    rq::Vec3 centroid = rq::Vec3::Zero();
+    for (int y = 0; y < v.height(); ++y)
+        for (int x = 0; x < v.width(); ++x)
+            if (const int64_t s = v.sample_index(x, y, 0); s >= 0) centroid += v.sample_point(x, y, size_t(s));
+    centroid /= double(v.sample_count());
+    EXPECT_LT(centroid.y(), ref.center().y() - 0.05 * ref.sizes().y());
 }
 
 TEST(RangeImageRead, ListFilesAndFolders) {
