@@ -2,10 +2,11 @@
 // Reading and writing range image sets.
 //
 // Written files: one multi-part OpenEXR file, one deep scanline part per view holding every hit of each pixel
-// front to back (channels Z, N.X, N.Y, N.Z; float32), the view's camera in the part's header (README.md,
-// "Range image files", documents every attribute). Read: those files bit-exactly, and range images made
-// elsewhere: flat or deep EXR depth images (one or several parts), and PFM depth maps, with the camera in
-// the EXR's attributes or in a JSON sidecar (README.md documents the sidecar fields).
+// front to back (channels Z, N.X, N.Y, N.Z; float32), the view's camera in the part's header
+// (docs/range-image-input.md, "Files written by rangequad", documents every attribute). Read: those files
+// bit-exactly, and range images made elsewhere: flat or deep EXR depth images (one or several parts), and PFM
+// depth maps, with the camera in the EXR's attributes or in a JSON sidecar (docs/range-image-input.md
+// documents the sidecar fields).
 #include <string>
 
 #include "rangequad/core/range_image.h"
