@@ -291,6 +291,10 @@ TEST(MeshIo, StlTruncatedAndBadAscii) {
     const std::string path = write_file(dir.file("short.stl"), bytes);
     EXPECT_EQ(message_of<IoError>([&] { read_triangle_mesh(path); }),
               path + ": truncated (expected 500 bytes of triangles, found 200)");
+    // The same with a header that begins with "solid": still a (truncated) binary STL, not ASCII.
+    const std::string solid = write_file(dir.file("short_solid.stl"), binary_stl("solid x", tetrahedron(), 10));
+    EXPECT_EQ(message_of<IoError>([&] { read_triangle_mesh(solid); }),
+              solid + ": truncated (expected 500 bytes of triangles, found 200)");
     const std::string extra = write_file(dir.file("extra.stl"), binary_stl("binary", tetrahedron(), 3));
     EXPECT_EQ(message_of<InputError>([&] { read_triangle_mesh(extra); }),
               extra + ": the header declares 3 triangles (150 bytes) but 200 bytes of triangle data follow it");

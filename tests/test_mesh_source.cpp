@@ -351,7 +351,7 @@ TEST(MeshSource, HomerSoupHasFewUnpairedRays) {
     EXPECT_LT(soup_fraction, 0.02);
 }
 
-TEST(MeshSource, BunnyIsClosedAndFast) {
+TEST(MeshSource, BunnyGridPairsUpAndReportsThroughput) {
     const auto source = load_mesh_source(kData + "/mesh/bunny.obj");
     EXPECT_EQ(source->description(), "mesh " + kData + "/mesh/bunny.obj: 3674 triangles");
     const Box3 b = source->bounds();

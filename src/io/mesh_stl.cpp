@@ -106,7 +106,9 @@ TriangleMesh read_stl(const std::string& path, const std::string& bytes) {
     if (bytes.size() >= 84) {
         const uint32_t count = get_le32(reinterpret_cast<const unsigned char*>(bytes.data()) + 80);
         if (bytes.size() - 84 == size_t(50) * count) return read_binary_stl(path, bytes, count);
-        if (!begins_with_solid(bytes)) return read_binary_stl(path, bytes, count);
+        // A text file never holds a NUL byte: a "solid" header over binary data is a damaged binary STL.
+        if (!begins_with_solid(bytes) || bytes.find('\0') != std::string::npos)
+            return read_binary_stl(path, bytes, count);
     } else if (!begins_with_solid(bytes)) {
         throw IoError(path + ": truncated (a binary STL needs an 84-byte header, the file has " +
                       std::to_string(bytes.size()) + " bytes)");

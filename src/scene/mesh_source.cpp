@@ -15,7 +15,6 @@
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <thread>
 
 #include "rangequad/core/error.h"
 #include "rangequad/io/mesh_io.h"
@@ -335,8 +334,10 @@ private:
                         std::to_string(static_cast<int>(error)) + ")");
     }
 
+    // Threads take stripes round-robin on first use, so up to kStripes threads never share a cache line.
     static size_t stripe_index() {
-        thread_local const size_t index = std::hash<std::thread::id>{}(std::this_thread::get_id()) % kStripes;
+        static std::atomic<size_t> next_stripe{0};
+        thread_local const size_t index = next_stripe.fetch_add(1, std::memory_order_relaxed) % kStripes;
         return index;
     }
 
