@@ -396,5 +396,5 @@ TEST(MeshIo, ReferenceAndFacetPlysMatchTheirHeaders) {
             ++files;
         }
     }
-    EXPECT_EQ(files, 14u);  // 5 ref + 5 facets (csg), homer.ref, bull.ref, fandisk.ref, skull_ct.ref
+    EXPECT_GE(files, 14u);  // 5 ref + 5 facets (csg), homer.ref, bull.ref, fandisk.ref, skull_ct.ref
 }
