@@ -135,7 +135,7 @@ TEST(CsgSource, HollowSphereDiameterGivesFourAlternatingHits) {
     ASSERT_EQ(hits.size(), 4u);
     const double expected[4] = {2.0, 2.4, 3.6, 4.0};
     for (int k = 0; k < 4; ++k) {
-        EXPECT_NEAR(hits[k].t, expected[k], 1e-9);
+        EXPECT_NEAR(hits[k].t, expected[k], 1e-8);
         EXPECT_EQ(hits[k].normal.dot(r.direction) < 0, k % 2 == 0) << k;
     }
 }

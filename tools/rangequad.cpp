@@ -8,6 +8,8 @@
 #include <optional>
 #include <string>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -84,8 +86,8 @@ int run_render(const RenderArgs& a) {
         if (a.resolution) ao.resolution = *a.resolution;
         if (a.margin) ao.margin = *a.margin;
         ao.max_hits_per_pixel = a.max_hits;
-        if (!a.quiet) {
-            std::printf("scene: %s\n", scene.source->description().c_str());
+        if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
+        if (!a.quiet && isatty(fileno(stderr))) {
             ao.progress = [](int done, int all) {
                 std::fprintf(stderr, "\rrendering views %d/%d", done, all);
                 if (done == all) std::fprintf(stderr, "\n");
