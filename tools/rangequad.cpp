@@ -37,6 +37,7 @@ struct RenderArgs {
     std::optional<double> iso;
     std::string inside = "auto";
     bool trust_winding = false;
+    std::optional<double> merge_tolerance;
     bool quiet = false;
 };
 
@@ -77,6 +78,7 @@ int run_render(const RenderArgs& a) {
         lo.vdb.iso = a.iso;
         lo.vdb.inside = a.inside == "below" ? InsideSide::Below : a.inside == "above" ? InsideSide::Above : InsideSide::Auto;
         lo.mesh.trust_winding = a.trust_winding;
+        if (a.merge_tolerance) lo.mesh.merge_tolerance = *a.merge_tolerance;
         LoadedScene scene = load_scene(a.input, lo);
         AcquisitionOptions ao;
         if (scene.acquisition.views) ao.views = *scene.acquisition.views;
@@ -207,6 +209,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"auto", "below", "above"}));
     render->add_flag("--trust-winding", ra.trust_winding,
                      "Mesh input: orient hits by the faces' winding instead of by entering/leaving parity");
+    render->add_option("--merge-tolerance", ra.merge_tolerance,
+                       "Mesh input: hits closer than this (relative to the bounding-box diagonal) along a ray are one")
+        ->check(CLI::Range(0.0, 0.01));
     render->add_flag("-q,--quiet", ra.quiet, "Print nothing but errors");
 
     std::string info_input;

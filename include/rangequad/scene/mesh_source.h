@@ -27,10 +27,11 @@ namespace rangequad {
 
 struct MeshSourceOptions {
     // Hits closer than merge_tolerance * (bounding-box diagonal) along a ray are one hit. Must be finite and
-    // >= 0. The default merges exact duplicates and hits on shared edges and vertices; a soup whose copies of a
-    // face were moved apart (jittered, re-triangulated) needs a tolerance above that separation, e.g. 5e-4 for
-    // soup/homer_soup.stl (corners jittered by up to 1e-4 x diagonal).
-    double merge_tolerance = 1e-7;
+    // >= 0. The default, 1e-4, merges exact duplicates, hits on shared edges and vertices, and copies of a face
+    // moved apart by small jitter (soup/homer_soup.stl: corners jittered by up to 1e-4 x diagonal leaves 0.9%
+    // of its rays unpaired at 1e-4, 3.3% at 1e-7); two faces closer than that are taken for one, which at the
+    // default resolution (200 px across) is about a thirtieth of a pixel.
+    double merge_tolerance = 1e-4;
     // Orient hits by the faces' winding (outward by the right-hand rule) instead of by parity.
     bool trust_winding = false;
 };
