@@ -100,7 +100,7 @@ RangeImageSet acquire_range_images(const SceneSource& source, const AcquisitionO
                                    AcquisitionReport* report) {
     validate(options);
     const auto start = std::chrono::steady_clock::now();
-    const Box3 bounds = source.bounds();
+    const Box3 bounds = options.frame.isEmpty() ? source.bounds() : options.frame;
     if (bounds.isEmpty() || !bounds.min().allFinite() || !bounds.max().allFinite() || !(bounds.sizes().maxCoeff() > 0.0))
         throw InputError(source.description() + ": the scene's bounds are empty or unbounded: nothing to render");
 

@@ -19,6 +19,9 @@ struct AcquisitionOptions {
     int resolution = 200;
     // Extra border around the bounds, relative to the longest side.
     double margin = 0.05;
+    // The box the views frame; empty (the default): the source's bounds. Setting it renders several sources
+    // of one scene (CSG, its level set, its mesh) through identical cameras.
+    Box3 frame;
     // Hits beyond this many per pixel are dropped (and counted); 0 = keep all.
     int max_hits_per_pixel = 0;
     // Progress callback: (views done, views in all). Called from the calling thread between views.

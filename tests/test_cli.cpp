@@ -1,0 +1,144 @@
+// The command line as a user meets it: exit codes, messages that name the file and field, no partial output.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+    int code = -1;
+    std::string out, err;
+};
+
+class Cli : public ::testing::Test {
+protected:
+    void SetUp() override {
+        dir_ = fs::temp_directory_path() / ("rangequad_cli_" + std::to_string(::getpid()) + "_" +
+                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    void write(const std::string& name, const std::string& text) const { std::ofstream(path(name), std::ios::binary) << text; }
+
+    CliRun run(const std::string& args) const {
+        const std::string out = path("stdout.txt"), err = path("stderr.txt");
+        const std::string cmd = std::string(RQ_CLI_PATH) + " " + args + " >" + out + " 2>" + err;
+        const int status = std::system(cmd.c_str());
+        CliRun r;
+        r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        auto slurp = [](const std::string& p) {
+            std::ifstream in(p);
+            std::stringstream s;
+            s << in.rdbuf();
+            return s.str();
+        };
+        r.out = slurp(out);
+        r.err = slurp(err);
+        fs::remove(out);
+        fs::remove(err);
+        return r;
+    }
+    // Files in the folder other than the test's own inputs.
+    size_t files_besides(std::initializer_list<std::string> inputs) const {
+        size_t n = 0;
+        for (const auto& e : fs::directory_iterator(dir_)) {
+            bool input = false;
+            for (const auto& i : inputs) input |= e.path().filename() == i;
+            n += !input;
+        }
+        return n;
+    }
+
+    fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(Cli, RendersTheDefaultSceneAndReportsIt) {
+    const CliRun r = run("render -o " + path("s.exr") + " --resolution 24 --views 6 --points " + path("s.ply") +
+                      " --preview " + path("s.png"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(path("s.exr")));
+    EXPECT_TRUE(fs::exists(path("s.ply")));
+    EXPECT_TRUE(fs::exists(path("s.png")));
+    const CliRun info = run("info " + path("s.exr"));
+    ASSERT_EQ(info.code, 0) << info.err;
+    EXPECT_NE(info.out.find("6 views"), std::string::npos) << info.out;
+    const CliRun preview = run("preview " + path("s.exr") + " -o " + path("p.png") + " --shading depth");
+    EXPECT_EQ(preview.code, 0) << preview.err;
+    EXPECT_TRUE(fs::exists(path("p.png")));
+}
+
+TEST_F(Cli, BadSceneFilesExitTwoNamingTheFieldAndWriteNothing) {
+    write("bad.json", "{\n  \"root\": {\"type\": \"sphere\",\n   \"radius\": 1,,\n}}");
+    CliRun r = run("render " + path("bad.json") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("bad.json") + ": line 3, column 16: malformed JSON"), std::string::npos) << r.err;
+
+    write("neg.json", R"({"root": {"type": "sphere", "radius": -1}})");
+    r = run("render " + path("neg.json") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("neg.json") + ": /root/radius: must be positive, got -1"), std::string::npos) << r.err;
+
+    write("unknown.json", R"({"root": {"type": "icosahedron"}})");
+    r = run("render " + path("unknown.json") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("unknown node type 'icosahedron'"), std::string::npos) << r.err;
+    EXPECT_EQ(files_besides({"bad.json", "neg.json", "unknown.json"}), 0u);
+}
+
+TEST_F(Cli, BadMeshVdbAndExrInputsExitTwo) {
+    write("tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n");
+    CliRun r = run("render " + path("tri.obj") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("tri.obj") + ": line 4:"), std::string::npos) << r.err;
+
+    write("grid.vdb", "this is not a vdb file");
+    r = run("render " + path("grid.vdb") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("grid.vdb")), std::string::npos) << r.err;
+
+    // A real file cut in half.
+    ASSERT_EQ(run("render -o " + path("whole.exr") + " --resolution 16 --views 3 -q").code, 0);
+    const auto size = fs::file_size(path("whole.exr"));
+    fs::resize_file(path("whole.exr"), size / 2);
+    r = run("info " + path("whole.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("whole.exr")), std::string::npos) << r.err;
+    r = run("render " + path("whole.exr") + " -o " + path("again.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(files_besides({"tri.obj", "grid.vdb", "whole.exr"}), 0u);
+}
+
+TEST_F(Cli, MissingFilesAndUsageErrorsExitTwo) {
+    CliRun r = run("render " + path("nothing.json") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("nothing.json") + ": no such file"), std::string::npos) << r.err;
+    r = run("render " + path("nothing.stl") + " -o " + path("out.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("no such file"), std::string::npos) << r.err;
+    r = run("info " + path("nothing.exr"));
+    EXPECT_EQ(r.code, 2);
+    r = run("render");  // no -o
+    EXPECT_EQ(r.code, 2);
+    r = run("render -o " + path("x.exr") + " --resolution 1");
+    EXPECT_EQ(r.code, 2);
+    r = run("render --views 6 -o " + path("no/such/folder/x.exr"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+    r = run("frobnicate");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(run("--help").code, 0);
+    EXPECT_EQ(run("render --help").code, 0);
+    EXPECT_EQ(files_besides({}), 0u);
+}
