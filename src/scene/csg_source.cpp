@@ -92,6 +92,11 @@ void CsgSource::intersect_all(const Ray& ray, double t_min, double t_max, std::v
                 double c = (a * fb - b * fa) / (fb - fa);
                 if (!(c > a && c < b)) c = 0.5 * (a + b);
                 const double fc = f.evaluate(ray.at(c));
+                // Done when the secant's estimate of the remaining error in t is below the tolerance.
+                if (std::abs(fc) * (b - a) <= tol * std::abs(fb - fa)) {
+                    a = b = c;
+                    break;
+                }
                 if ((fc < 0.0) == (fb < 0.0)) {
                     b = c, fb = fc;
                     if (side == -1) fa *= 0.5;

@@ -14,10 +14,15 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Euclidean distance from p to a box (0 inside); infinite boxes are handled (their far sides never count).
-double distance_to_box(const Box3& b, const Vec3& p) {
-    const Vec3 d = (b.min() - p).cwiseMax(p - b.max()).cwiseMax(0.0);
-    return d.norm();
+// Squared Euclidean distance from p to a box (0 inside); infinite boxes are handled (their far sides never
+// count). Squared, so culling tests need no square root: this runs for every child at every step.
+inline double squared_distance_to_box(const Box3& b, const Vec3& p) {
+    double d2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        const double d = std::max({b.min()[i] - p[i], p[i] - b.max()[i], 0.0});
+        d2 += d * d;
+    }
+    return d2;
 }
 
 bool is_bounded(const Box3& b) { return !b.isEmpty() && b.min().allFinite() && b.max().allFinite(); }
@@ -40,7 +45,9 @@ int count_primitives(const std::vector<Child>& c) {
 }
 
 // min over children. A child whose box is farther than the current minimum cannot lower it (its solid is
-// at least that far away), so it is skipped: the value stays a safe marching step with the right sign.
+// at least that far away), so it is skipped; once the point is inside a child the rest are skipped too
+// (the sign is settled and the depth inside that child bounds the depth inside the union). Either way the
+// value keeps the right sign and stays a safe marching step.
 class Union final : public SdfNode {
 public:
     explicit Union(std::vector<SdfNodePtr> c) : children_(with_boxes(c)) {
@@ -50,7 +57,8 @@ public:
         double best = kInf;
         const SdfNode* arg = nullptr;
         for (const auto& c : children_) {
-            if (distance_to_box(c.box, p) >= best) continue;
+            // Once inside a child nothing can change the sign, and the value so far is a safe step.
+            if (best <= 0.0 || squared_distance_to_box(c.box, p) >= best * best) continue;
             const double v = c.node->evaluate(p, nullptr);
             if (v < best) best = v, arg = c.node.get();
         }
@@ -110,8 +118,9 @@ public:
         bool negate = false;
         for (size_t i = 1; i < children_.size(); ++i) {
             const Child& c = children_[i];
-            const double b = distance_to_box(c.box, p);
-            if (b > 0.0 && -b <= best) continue;
+            // Skip when b > 0 and -b <= best, i.e. b >= -best.
+            const double b2 = squared_distance_to_box(c.box, p);
+            if (b2 > 0.0 && (best >= 0.0 || b2 >= best * best)) continue;
             const double v = -c.node->evaluate(p, nullptr);
             if (v > best) best = v, arg = c.node.get(), negate = true;
         }

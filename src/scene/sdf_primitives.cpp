@@ -28,24 +28,24 @@ private:
     double r_;
 };
 
-// Distance to the box of half extents h, with gradient.
+// Distance to the box of half extents h, with gradient. The value-only path is the hot one (every march
+// step), so it is plain scalar code.
 double box_distance(const Vec3& p, const Vec3& h, Vec3* g) {
-    const Vec3 a = p.cwiseAbs();
-    const Vec3 q = a - h;
-    const Vec3 outside = q.cwiseMax(0.0);
-    const double out_len = outside.norm();
-    int axis = 0;
-    const double inside = q.maxCoeff(&axis);
-    if (g) {
-        Vec3 s(p.x() < 0 ? -1.0 : 1.0, p.y() < 0 ? -1.0 : 1.0, p.z() < 0 ? -1.0 : 1.0);
-        if (out_len > 0.0) {
-            *g = (outside / out_len).cwiseProduct(s);
-        } else {
-            *g = Vec3::Zero();
-            (*g)[axis] = s[axis];
-        }
+    const double qx = std::abs(p.x()) - h.x(), qy = std::abs(p.y()) - h.y(), qz = std::abs(p.z()) - h.z();
+    const double ox = std::max(qx, 0.0), oy = std::max(qy, 0.0), oz = std::max(qz, 0.0);
+    const double out2 = ox * ox + oy * oy + oz * oz;
+    const double inside = std::min(std::max({qx, qy, qz}), 0.0);
+    if (!g) return std::sqrt(out2) + inside;
+    const double out_len = std::sqrt(out2);
+    const Vec3 s(p.x() < 0 ? -1.0 : 1.0, p.y() < 0 ? -1.0 : 1.0, p.z() < 0 ? -1.0 : 1.0);
+    if (out_len > 0.0) {
+        *g = Vec3(ox / out_len * s.x(), oy / out_len * s.y(), oz / out_len * s.z());
+    } else {
+        const int axis = qx >= qy && qx >= qz ? 0 : (qy >= qz ? 1 : 2);
+        *g = Vec3::Zero();
+        (*g)[axis] = s[axis];
     }
-    return out_len + std::min(inside, 0.0);
+    return out_len + inside;
 }
 
 class Box final : public SdfNode {
@@ -67,9 +67,9 @@ class Torus final : public SdfNode {
 public:
     Torus(double major, double minor) : major_(major), minor_(minor) {}
     double evaluate(const Vec3& p, Vec3* g) const override {
-        const double rho = std::hypot(p.x(), p.y());
+        const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
         const double qx = rho - major_, qz = p.z();
-        const double len = std::hypot(qx, qz);
+        const double len = std::sqrt(qx * qx + qz * qz);
         if (g) {
             if (len > 0.0 && rho > 0.0)
                 *g = Vec3(qx / len * p.x() / rho, qx / len * p.y() / rho, qz / len);
@@ -99,10 +99,10 @@ class Cylinder final : public SdfNode {
 public:
     Cylinder(double r, double half_height) : r_(r), h_(half_height) {}
     double evaluate(const Vec3& p, Vec3* g) const override {
-        const double rho = std::hypot(p.x(), p.y());
+        const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
         const double dx = rho - r_, dz = std::abs(p.z()) - h_;
         const double ox = std::max(dx, 0.0), oz = std::max(dz, 0.0);
-        const double out_len = std::hypot(ox, oz);
+        const double out_len = std::sqrt(ox * ox + oz * oz);
         const double sz = p.z() < 0 ? -1.0 : 1.0;
         if (g) {
             if (out_len > 0.0)
@@ -154,7 +154,7 @@ class Cone final : public SdfNode {
 public:
     Cone(double r1, double r2, double h) : r1_(r1), r2_(r2), h_(h) {}
     double evaluate(const Vec3& p, Vec3* g) const override {
-        const double rho = std::hypot(p.x(), p.y());
+        const double rho = std::sqrt(p.x() * p.x() + p.y() * p.y());
         const double z = p.z();
         const double c[4][2] = {{0.0, -h_}, {r1_, -h_}, {r2_, h_}, {0.0, h_}};
         double best = kInf, bx = 0.0, bz = 0.0;  // closest boundary point
