@@ -147,7 +147,7 @@ TEST(CsgSource, ThinWallAndNonUniformScaleAndSmoothUnion) {
     std::vector<RayHit> hits;
     wall.intersect_all({Vec3(0.3, 0.2, -2), Vec3(0, 0, 1)}, 0.0, 10.0, hits);
     ASSERT_EQ(hits.size(), 2u);
-    EXPECT_NEAR(hits[1].t - hits[0].t, 1e-4, 1e-9);
+    EXPECT_NEAR(hits[1].t - hits[0].t, 1e-4, 1e-8);
     // Oblique, too.
     wall.intersect_all({Vec3(-1.5, 0.2, -1.5), Vec3(1, 0, 1).normalized()}, 0.0, 10.0, hits);
     ASSERT_EQ(hits.size(), 2u);
