@@ -1,0 +1,56 @@
+#pragma once
+// Smooth 4-direction (cross) fields on a graph of small planar elements: the smoothness energy of Bommes et
+// al. 2009, written in the complex representation of 4-RoSy fields (z = exp(4 i theta) in a local frame per
+// node, compared across an edge through the rotation that carries one node's tangent plane onto the
+// other's), solved with Eigen's sparse solvers. The paper (Sec. 7) uses the overlap graph of the range
+// images in place of a mesh's face adjacency; any graph works.
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "rangequad/core/geometry.h"
+
+namespace rangequad {
+
+struct FieldGraph {
+    std::vector<Vec3> normal;    // per node: unit normal of its tangent plane
+    std::vector<double> area;    // per node: its weight in the alignment terms
+    std::vector<std::array<uint32_t, 2>> edges;
+    std::vector<double> edge_weight;  // per edge, > 0
+    // Optional alignment per node (empty vectors: none): a tangent direction, and its weight: 0 none,
+    // finite: soft (a penalty), infinity: hard (the node's field is fixed to this direction).
+    std::vector<Vec3> align_direction;
+    std::vector<double> align_weight;
+
+    static constexpr double hard = std::numeric_limits<double>::infinity();
+};
+
+struct CrossFieldOptions {
+    // Overall scale of the soft alignment terms against smoothness.
+    double alignment_strength = 1.0;
+};
+
+struct CrossFieldResult {
+    std::vector<Vec3> direction;  // per node: unit tangent vector u; the cross is u, n x u, -u, -n x u
+    double smoothness_energy = 0.0;
+    int hard_constraints = 0;
+};
+
+// Throws InputError on malformed graphs (sizes, indices, non-unit normals). Nodes of a connected component
+// with no alignment at all get the smoothest field of that component (the eigenvector of the smallest
+// eigenvalue of its connection Laplacian).
+CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOptions& options = {});
+
+// The rotation, in multiples of pi/2 (0..3), that best matches node a's cross to node b's: the k for which
+// u_b is nearest to the transport of (u_a rotated by k * pi/2 about n_a) into b's tangent plane.
+int cross_matching(const Vec3& normal_a, const Vec3& u_a, const Vec3& normal_b, const Vec3& u_b);
+
+// The signed angle from the transport of u_a into b's tangent plane to u_b, reduced to (-pi/4, pi/4] (the
+// field's rotation across the edge, modulo the cross's symmetry).
+double cross_rotation_angle(const Vec3& normal_a, const Vec3& u_a, const Vec3& normal_b, const Vec3& u_b);
+
+// Rotates v by the smallest rotation that takes unit vector from to unit vector to.
+Vec3 transport(const Vec3& v, const Vec3& from, const Vec3& to);
+
+}  // namespace rangequad
