@@ -29,6 +29,30 @@ void clip_to_box(const Ray& ray, const Box3& b, double& lo, double& hi) {
     }
 }
 
+// A root of f in [a, b], where f(a) and f(b) have opposite signs (f < 0 counts as inside), by the Illinois
+// method (modified regula falsi: safe like bisection, superlinear in practice). Stops when the interval or
+// the secant's estimate of the remaining error is below tol.
+template <class F>
+double illinois_root(const F& f, double a, double fa, double b, double fb, double tol) {
+    int side = 0;
+    for (int it = 0; it < 100 && b - a > tol; ++it) {
+        double c = (a * fb - b * fa) / (fb - fa);
+        if (!(c > a && c < b)) c = 0.5 * (a + b);
+        const double fc = f(c);
+        if (std::abs(fc) * (b - a) <= tol * std::abs(fb - fa)) return c;
+        if ((fc < 0.0) == (fb < 0.0)) {
+            b = c, fb = fc;
+            if (side == -1) fa *= 0.5;
+            side = -1;
+        } else {
+            a = c, fa = fc;
+            if (side == 1) fb *= 0.5;
+            side = 1;
+        }
+    }
+    return 0.5 * (a + b);
+}
+
 }  // namespace
 
 CsgSource::CsgSource(SdfNodePtr root, std::string name, const CsgSourceOptions& options)
@@ -85,30 +109,9 @@ void CsgSource::intersect_all(const Ray& ray, double t_min, double t_max, std::v
         }
         if (t1 > t0) slope = (std::abs(f1) - std::abs(f0)) / (t1 - t0);
         if ((f0 < 0.0) != (f1 < 0.0)) {
-            // Bracketed a crossing in [t0, t1]: Illinois (modified regula falsi), safe and superlinear.
-            double a = t0, fa = f0, b = t1, fb = f1;
-            int side = 0;
-            for (int it = 0; it < 100 && b - a > tol; ++it) {
-                double c = (a * fb - b * fa) / (fb - fa);
-                if (!(c > a && c < b)) c = 0.5 * (a + b);
-                const double fc = f.evaluate(ray.at(c));
-                // Done when the secant's estimate of the remaining error in t is below the tolerance.
-                if (std::abs(fc) * (b - a) <= tol * std::abs(fb - fa)) {
-                    a = b = c;
-                    break;
-                }
-                if ((fc < 0.0) == (fb < 0.0)) {
-                    b = c, fb = fc;
-                    if (side == -1) fa *= 0.5;
-                    side = -1;
-                } else {
-                    a = c, fa = fc;
-                    if (side == 1) fb *= 0.5;
-                    side = 1;
-                }
-            }
+            // Bracketed a crossing in [t0, t1].
             RayHit hit;
-            hit.t = 0.5 * (a + b);
+            hit.t = illinois_root([&](double t) { return f.evaluate(ray.at(t)); }, t0, f0, t1, f1, tol);
             Vec3 g;
             f.evaluate(ray.at(hit.t), &g);
             const double n = g.norm();
@@ -144,26 +147,12 @@ Vec3 CsgSource::closest_point(const Vec3& p) const {
         Vec3 g_next;
         const double v_next = root_->evaluate(next, &g_next);
         if ((v < 0.0) != (v_next < 0.0) && std::abs(v_next) > tol) {
-            // Bracketed on [q, next]: Illinois on the segment.
-            Vec3 a = q, b = next;
-            double fa = v, fb = v_next;
-            int side = 0;
-            for (int k = 0; k < 100 && (b - a).norm() > tol; ++k) {
-                const double w = std::clamp(fa / (fa - fb), 0.0, 1.0);
-                const Vec3 c = a + w * (b - a);
-                const double fc = root_->evaluate(c);
-                if (std::abs(fc) <= tol) return c;
-                if ((fc < 0.0) == (fb < 0.0)) {
-                    b = c, fb = fc;
-                    if (side == -1) fa *= 0.5;
-                    side = -1;
-                } else {
-                    a = c, fa = fc;
-                    if (side == 1) fb *= 0.5;
-                    side = 1;
-                }
-            }
-            return std::abs(fa) < std::abs(fb) ? a : b;
+            // Bracketed on the segment [q, next].
+            const Vec3 d = next - q;
+            const double len = d.norm();
+            const double w = illinois_root([&](double x) { return root_->evaluate(q + x * d); }, 0.0, v, 1.0, v_next,
+                                           tol / len);
+            return q + w * d;
         }
         q = next, v = v_next, g = g_next;
     }

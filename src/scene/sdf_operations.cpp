@@ -38,6 +38,12 @@ std::vector<Child> with_boxes(const std::vector<SdfNodePtr>& nodes) {
     return out;
 }
 
+int count_primitives(const std::vector<SdfNodePtr>& c) {
+    int n = 0;
+    for (const auto& x : c) n += x->primitive_count();
+    return n;
+}
+
 int count_primitives(const std::vector<Child>& c) {
     int n = 0;
     for (const auto& x : c) n += x.node->primitive_count();
@@ -96,11 +102,7 @@ public:
     }
     Box3 bounds() const override { return box_; }
     bool exact() const override { return false; }
-    int primitive_count() const override {
-        int n = 0;
-        for (const auto& c : children_) n += c->primitive_count();
-        return n;
-    }
+    int primitive_count() const override { return count_primitives(children_); }
 
 private:
     std::vector<SdfNodePtr> children_;
@@ -165,11 +167,7 @@ public:
     }
     Box3 bounds() const override { return box_; }
     bool exact() const override { return false; }
-    int primitive_count() const override {
-        int n = 0;
-        for (const auto& c : children_) n += c->primitive_count();
-        return n;
-    }
+    int primitive_count() const override { return count_primitives(children_); }
 
 private:
     std::vector<SdfNodePtr> children_;
