@@ -37,6 +37,7 @@ struct RenderArgs {
     std::optional<double> iso;
     std::string inside = "auto";
     bool trust_winding = false;
+    bool openscad_facets = false;
     std::optional<double> merge_tolerance;
     bool quiet = false;
 };
@@ -78,6 +79,7 @@ int run_render(const RenderArgs& a) {
         lo.vdb.iso = a.iso;
         lo.vdb.inside = a.inside == "below" ? InsideSide::Below : a.inside == "above" ? InsideSide::Above : InsideSide::Auto;
         lo.mesh.trust_winding = a.trust_winding;
+        lo.openscad.facets = a.openscad_facets;
         if (a.merge_tolerance) lo.mesh.merge_tolerance = *a.merge_tolerance;
         LoadedScene scene = load_scene(a.input, lo);
         AcquisitionOptions ao;
@@ -207,6 +209,8 @@ int main(int argc, char** argv) {
     render->add_option("--iso", ra.iso, ".vdb input: iso value of a scalar (non level set) grid");
     render->add_option("--inside", ra.inside, ".vdb input: which side of the iso value is inside")
         ->check(CLI::IsMember({"auto", "below", "above"}));
+    render->add_flag("--openscad-facets", ra.openscad_facets,
+                     ".csg/.scad input: OpenSCAD's polygons from $fn/$fa/$fs instead of the smooth surfaces");
     render->add_flag("--trust-winding", ra.trust_winding,
                      "Mesh input: orient hits by the faces' winding instead of by entering/leaving parity");
     render->add_option("--merge-tolerance", ra.merge_tolerance,

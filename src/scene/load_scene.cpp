@@ -15,6 +15,8 @@ SceneKind scene_kind_of(const std::string& path) {
     if (ext == ".json") return SceneKind::SceneFile;
     if (ext == ".vdb") return SceneKind::Vdb;
     if (is_mesh_path(path)) return SceneKind::Mesh;
+    if (ext == ".csg") return SceneKind::OpenScadCsg;
+    if (ext == ".scad") return SceneKind::OpenScad;
     return SceneKind::Unknown;
 }
 
@@ -38,10 +40,16 @@ LoadedScene load_scene(const std::string& path, const SceneLoadOptions& options)
         }
         case SceneKind::Vdb: out.source = load_vdb_source(path, options.vdb); return out;
         case SceneKind::Mesh: out.source = load_mesh_source(path, options.mesh); return out;
+        case SceneKind::OpenScadCsg:
+            out.source = std::make_unique<CsgSource>(read_openscad_csg(path, options.openscad), path, options.csg);
+            return out;
+        case SceneKind::OpenScad:
+            out.source = std::make_unique<CsgSource>(read_openscad_scad(path, options.openscad), path, options.csg);
+            return out;
         case SceneKind::Unknown: break;
     }
     throw InputError(path + ": unknown input kind (expected a scene .json, a .vdb grid, a mesh .obj/.ply/.stl/.off, "
-                            "or range images .exr/.pfm)");
+                            "an OpenSCAD .csg/.scad, or range images .exr/.pfm)");
 }
 
 }  // namespace rangequad

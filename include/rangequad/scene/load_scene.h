@@ -5,20 +5,22 @@
 
 #include "rangequad/scene/csg_source.h"
 #include "rangequad/scene/mesh_source.h"
+#include "rangequad/scene/openscad.h"
 #include "rangequad/scene/scene_file.h"
 #include "rangequad/scene/vdb_source.h"
 
 namespace rangequad {
 
-enum class SceneKind { SceneFile, Vdb, Mesh, Unknown };
+enum class SceneKind { SceneFile, Vdb, Mesh, OpenScadCsg, OpenScad, Unknown };
 
-// By extension: .json, .vdb, .obj/.ply/.stl/.off (any case).
+// By extension: .json, .vdb, .obj/.ply/.stl/.off, .csg, .scad (any case).
 SceneKind scene_kind_of(const std::string& path);
 
 struct SceneLoadOptions {
     VdbSourceOptions vdb;
     MeshSourceOptions mesh;
     CsgSourceOptions csg;
+    OpenScadOptions openscad;
 };
 
 struct LoadedScene {

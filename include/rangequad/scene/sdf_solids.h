@@ -1,0 +1,53 @@
+#pragma once
+// Solids beyond the analytic primitives of sdf.h: convex hulls and Minkowski sums of convex primitives (by
+// support functions), polyhedral mesh solids, and a bounding-volume hierarchy over the children of a union.
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "rangequad/core/triangle_mesh.h"
+#include "rangequad/scene/sdf.h"
+
+namespace rangequad {
+
+// A convex solid K described by its support function h(n) = max_{x in K} n . x (n need not be unit), a box
+// around it, and the unit face normals known to be exact facet normals of K (for polytope parts).
+struct ConvexSupport {
+    std::function<double(const Vec3&)> support;
+    Box3 box;
+    std::vector<Vec3> face_normals;
+    std::vector<Vec3> reference_points;  // centres / corners whose triples suggest flat hull faces
+};
+
+ConvexSupport convex_sphere(double radius);
+ConvexSupport convex_box(const Vec3& size);                         // centred
+ConvexSupport convex_frustum(double r_bottom, double r_top, double height);  // axis z, centred
+ConvexSupport convex_points(std::vector<Vec3> points);              // hull of points (faces not known)
+// Hull of points with all facet normals found by brute force over point triples (use for few points).
+ConvexSupport convex_polytope(std::vector<Vec3> points);
+ConvexSupport convex_transform(const ConvexSupport& child, const Mat4& parent_from_child);
+ConvexSupport convex_hull_of(std::vector<ConvexSupport> parts);     // support = max of the parts'
+ConvexSupport convex_minkowski_sum(std::vector<ConvexSupport> parts);  // support = sum of the parts'
+
+struct ConvexSolidOptions {
+    // Directions (Fibonacci lattice) whose supporting planes cut out the solid, besides the face normals,
+    // the axes, and the normals of planes through triples of reference points. 0: face normals and axes only
+    // (exact for a polytope whose facet normals are all known).
+    int lattice_directions = 2000;
+};
+
+// The polytope {x : n_i . x <= h(n_i)} over the directions: it contains K and touches it in every direction.
+// f = max_i (n_i . x - h(n_i)): 1-Lipschitz, the exact signed distance of the polytope inside and on faces.
+SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOptions& options = {});
+
+// A closed triangle mesh as an exact solid: the distance to the nearest triangle, negative where the
+// generalized winding number has magnitude > 1/2 (either orientation). O(triangles) per evaluation: meant for
+// the small polyhedra written by hand. Throws InputError for no triangles or bad indices.
+SdfNodePtr make_polyhedron(const TriangleMesh& mesh);
+
+// min over the children like make_union, but through a bounding-volume hierarchy over their boxes (median
+// splits along the longest axis), so an evaluation visits only children whose boxes are closer than the best
+// value so far. The value equals make_union's wherever that is an exact minimum.
+SdfNodePtr make_bvh_union(std::vector<SdfNodePtr> children);
+
+}  // namespace rangequad
