@@ -390,15 +390,16 @@ private:
             if (!skipped(c)) kids.push_back(&c);
         if (kids.empty()) return nullptr;
         if (kids.size() == 1) return solid(*kids.front());
-        try {
+        bool all_convex = true;
+        for (const auto* c : kids) all_convex = all_convex && is_convex(*c);
+        if (all_convex) {
             std::vector<ConvexSupport> parts;
             for (const auto* c : kids)
                 if (auto k = convex(*c)) parts.push_back(std::move(*k));
             if (parts.empty()) return nullptr;
             return make_convex_solid(convex_minkowski_sum(std::move(parts)));
-        } catch (const InputError&) {
-            // Not all convex: the first child offset by the spheres that follow.
         }
+        // Not all convex: the first child offset by the spheres that follow.
         SdfNodePtr base = solid(*kids.front());
         if (!base) return nullptr;
         double r = 0.0;
@@ -411,6 +412,26 @@ private:
         }
         if (shift.norm() > 0) base = make_transform(base, translation(shift));
         return r > 0 ? std::make_shared<Offset3>(base, r) : base;
+    }
+    // Whether st is certainly a convex solid (so its support function describes it, not its hull).
+    bool is_convex(const ScadStatement& st) const {
+        const std::string& n = st.name;
+        if (n == "sphere" || n == "cube" || n == "cylinder" || n == "hull") return true;
+        if (n == "minkowski") {
+            for (const auto& c : st.children)
+                if (!skipped(c) && !is_convex(c)) return false;
+            return true;
+        }
+        if (is_group(n) || n == "multmatrix") {
+            const ScadStatement* only = nullptr;
+            for (const auto& c : st.children) {
+                if (skipped(c)) continue;
+                if (only) return false;  // a union of several parts
+                only = &c;
+            }
+            return only && is_convex(*only);
+        }
+        return false;  // polyhedra may be non-convex; extrusions and booleans are not described by support
     }
     // Whether st is a sphere, possibly under groups and translations; adds its radius and offset.
     bool ball(const ScadStatement& st, double& r, Vec3& shift) const {

@@ -210,7 +210,14 @@ public:
         if (g) *g = numeric_gradient(*this, p, h_);
         const double dz = std::abs(p.z() - (z0_ + 0.5 * o_.height)) - 0.5 * o_.height;
         if (plain_) return combine(shape_->evaluate(Vec2(p.x(), p.y())), dz);
-        if (!cull_box_.contains(p)) return box_distance_3d(box_, p);
+        // Evaluated at the projection onto the grown box, where the Lipschitz bound holds (the projection is
+        // 1-Lipschitz and fixes the solid), and never below the box distance: 1-Lipschitz everywhere.
+        const double outer = box_distance_3d(box_, p);
+        const Vec3 pc = p.cwiseMax(cull_box_.min()).cwiseMin(cull_box_.max());
+        return std::max(outer, twisted(pc));
+    }
+    double twisted(const Vec3& p) const {
+        const double dz = std::abs(p.z() - (z0_ + 0.5 * o_.height)) - 0.5 * o_.height;
         const double t = std::clamp((p.z() - z0_) / o_.height, 0.0, 1.0);
         const double sx = 1.0 + (o_.scale.x() - 1.0) * t, sy = 1.0 + (o_.scale.y() - 1.0) * t;
         const double s_min = std::min(sx, sy);

@@ -188,6 +188,24 @@ SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOption
     for (int i = 0; i < 3; ++i) dirs.push_back(Vec3::Unit(i)), dirs.push_back(-Vec3::Unit(i));
     dirs.insert(dirs.end(), solid.face_normals.begin(), solid.face_normals.end());
     const int n = options.lattice_directions;
+    // Arcs between known face normals: the rounded edges of boxes offset by spheres (and of hulls of spheres at box
+    // corners) are cylinders whose normals sweep these arcs; lattice directions off the arc would tilt the plane
+    // along the edge's length.
+    if (n > 0) {
+        std::vector<Vec3> known;
+        for (const auto& d : dirs) {
+            bool dup = false;
+            for (const auto& k : known) dup = dup || k.dot(d) > 1 - 1e-12;
+            if (!dup) known.push_back(d.normalized());
+        }
+        if (known.size() <= 32)
+            for (size_t i = 0; i < known.size(); ++i)
+                for (size_t j = i + 1; j < known.size(); ++j) {
+                    const double c = known[i].dot(known[j]);
+                    if (c < -1 + 1e-9) continue;  // opposite: no unique arc
+                    for (int k = 1; k < 64; ++k) dirs.push_back((known[i] + (known[j] - known[i]) * (k / 64.0)).normalized());
+                }
+    }
     const double golden = kPi * (3.0 - std::sqrt(5.0));
     for (int i = 0; i < n; ++i) {
         const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt(std::max(0.0, 1.0 - z * z));

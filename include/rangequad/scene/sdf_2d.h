@@ -51,8 +51,8 @@ struct LinearExtrudeOptions {
 //   Lz = |s'| r0 + |theta'| rho                          (uniform scale; r0 = shape reach, rho = radius bound)
 //   Lz = max|s'| (2 rho / s_lo + r0) + |theta'| rho      (non-uniform; s_lo = smallest scale factor)
 // (s' = d scale / dz, theta' = d twist / dz in radians), so h / sqrt(1 + Lz^2) is 1-Lipschitz inside the
-// bounding box grown by 10%, where rho is taken; outside it the box distance is returned (a lower bound on the
-// distance, so marching stays safe). Throws InputError for height <= 0 or a negative scale.
+// bounding box grown by 10%, where rho is taken; elsewhere it is evaluated at the projection onto that box and
+// never below the box distance, which keeps it 1-Lipschitz everywhere. Throws InputError for height <= 0 or a negative scale.
 SdfNodePtr make_linear_extrude(Sdf2Ptr shape, const LinearExtrudeOptions& options);
 
 // The solid of revolution of a 2D shape in the half-plane x >= 0 (x = radius, y = z) about the z axis,

@@ -1,0 +1,438 @@
+// OpenSCAD .csg input: the parser, the conversion against analytic answers, and the shared OpenSCAD references.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+#include "rangequad/acquire/acquire.h"
+#include "rangequad/core/error.h"
+#include "rangequad/io/mesh_io.h"
+#include "rangequad/scene/csg_source.h"
+#include "rangequad/scene/load_scene.h"
+#include "rangequad/scene/mesh_source.h"
+#include "rangequad/scene/openscad.h"
+
+using namespace rangequad;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string error_of(const std::string& text, const OpenScadOptions& o = {}) {
+    try {
+        parse_openscad_csg(text, "m.csg", o);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+double f(const SdfNodePtr& n, double x, double y, double z) { return n->evaluate(Vec3(x, y, z)); }
+
+// Every hit along a ray through the source.
+std::vector<Vec3> hits_along(const CsgSource& s, const Vec3& origin, const Vec3& dir) {
+    std::vector<RayHit> hits;
+    Ray r{origin, dir.normalized()};
+    s.intersect_all(r, 0.0, 1e9, hits);
+    std::vector<Vec3> out;
+    for (const auto& h : hits) out.push_back(r.at(h.t));
+    return out;
+}
+
+struct Agreement {
+    size_t compared = 0, covered = 0, count_mismatch = 0, beyond = 0;
+    double worst = 0.0;
+};
+
+Agreement compare(const RangeImageSet& a, const RangeImageSet& b, double tolerance) {
+    Agreement out;
+    for (size_t v = 0; v < a.views.size(); ++v) {
+        const RangeView &va = a.views[v], &vb = b.views[v];
+        for (size_t p = 0; p < va.pixel_count(); ++p) {
+            const uint32_t na = va.sample_offset[p + 1] - va.sample_offset[p];
+            const uint32_t nb = vb.sample_offset[p + 1] - vb.sample_offset[p];
+            if (na == 0 && nb == 0) continue;
+            ++out.covered;
+            if (na != nb) {
+                ++out.count_mismatch;
+                continue;
+            }
+            for (uint32_t k = 0; k < na; ++k) {
+                const double d = std::abs(va.depth[va.sample_offset[p] + k] - vb.depth[vb.sample_offset[p] + k]);
+                out.worst = std::max(out.worst, d);
+                out.beyond += d > tolerance;
+                ++out.compared;
+            }
+        }
+    }
+    return out;
+}
+
+// Renders the .csg and a mesh through identical cameras framed on the mesh.
+Agreement against_mesh(const std::string& csg, const std::string& ply, const OpenScadOptions& o, double* diagonal) {
+    const std::string dir = RQ_SHARED_DATA_DIR "/csg/";
+    CsgSource ours(read_openscad_csg(dir + csg, o), csg);
+    TriangleMesh mesh = read_triangle_mesh(dir + ply);
+    const Box3 box = mesh.bounds();
+    const auto ref = make_mesh_source(std::move(mesh));
+    AcquisitionOptions ao;
+    ao.resolution = 64;
+    ao.views = 6;
+    ao.frame = box;
+    *diagonal = box.diagonal().norm();
+    return compare(acquire_range_images(ours, ao), acquire_range_images(*ref, ao), 0.005 * *diagonal);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- parser
+
+TEST(OpenScadParser, NumbersInEverySpelling) {
+    const auto st = parse_openscad_statements(
+        "f(1, 1.0, 1e-3, -0, .5, 2.5E+2, -7, true, false, undef, \"a\\\"b\", [1, [2, -3]], []);", "m.csg");
+    ASSERT_EQ(st.size(), 1u);
+    const auto& a = st[0].arguments;
+    ASSERT_EQ(a.size(), 13u);
+    EXPECT_EQ(a[0].value.number, 1.0);
+    EXPECT_EQ(a[1].value.number, 1.0);
+    EXPECT_EQ(a[2].value.number, 1e-3);
+    EXPECT_EQ(a[3].value.number, 0.0);
+    EXPECT_TRUE(std::signbit(a[3].value.number));
+    EXPECT_EQ(a[4].value.number, 0.5);
+    EXPECT_EQ(a[5].value.number, 250.0);
+    EXPECT_EQ(a[6].value.number, -7.0);
+    EXPECT_EQ(a[7].value.kind, ScadValue::Kind::Bool);
+    EXPECT_TRUE(a[7].value.boolean);
+    EXPECT_FALSE(a[8].value.boolean);
+    EXPECT_EQ(a[9].value.kind, ScadValue::Kind::Undef);
+    EXPECT_EQ(a[10].value.text, "a\"b");
+    ASSERT_EQ(a[11].value.items.size(), 2u);
+    EXPECT_EQ(a[11].value.items[1].items[1].number, -3.0);
+    EXPECT_EQ(a[12].value.kind, ScadValue::Kind::Vector);
+    EXPECT_TRUE(a[12].value.items.empty());
+}
+
+TEST(OpenScadParser, NestedGroupsCommentsNamedArgumentsAndModifiers) {
+    const auto st = parse_openscad_statements(
+        "// header\n/* block\n comment */ group() {\n  group() { cube(size = [1, 2, 3], center = true); }\n"
+        "  *sphere(r = 1); %sphere(2); #cylinder($fn = 8, h = 1, r1 = 1, r2 = 0);\n  group();\n};\n",
+        "m.csg");
+    ASSERT_EQ(st.size(), 1u);
+    ASSERT_EQ(st[0].children.size(), 5u);
+    EXPECT_EQ(st[0].line, 3);
+    const auto& cube = st[0].children[0].children[0];
+    EXPECT_EQ(cube.name, "cube");
+    EXPECT_EQ(cube.line, 4);
+    EXPECT_EQ(cube.arguments[0].name, "size");
+    EXPECT_EQ(cube.arguments[1].value.boolean, true);
+    EXPECT_EQ(st[0].children[1].modifier, '*');
+    EXPECT_EQ(st[0].children[2].modifier, '%');
+    EXPECT_EQ(st[0].children[3].modifier, '#');
+    EXPECT_EQ(st[0].children[3].arguments[0].name, "$fn");
+    EXPECT_TRUE(st[0].children[4].children.empty());
+    // `*` and `%` drop their statement: only the cube and the cone remain.
+    const SdfNodePtr n = parse_openscad_csg("group() { cube(1); *sphere(5); %sphere(5); }", "m.csg");
+    EXPECT_GT(f(n, 3, 0, 0), 1.0);
+}
+
+TEST(OpenScadParser, MalformedTextNamesLineAndColumn) {
+    EXPECT_EQ(error_of("cube(1);\n  cube(size = [1, 2 3]);"), "m.csg: line 2, column 21: expected ',' or ']', found number 3");
+    EXPECT_EQ(error_of("group() {\n cube(1);\n"), "m.csg: line 3, column 1: expected '}', found end of file");
+    EXPECT_EQ(error_of("cube(1)\nsphere(1);"), "m.csg: line 2, column 1: expected ';' or '{', found 'sphere'");
+    EXPECT_EQ(error_of("cube(1);\n/* open"), "m.csg: line 2, column 1: unterminated /* comment");
+    EXPECT_EQ(error_of("text(\"abc);"), "m.csg: line 1, column 6: unterminated string");
+    EXPECT_EQ(error_of("cube(1e+);"), "m.csg: line 1, column 6: malformed number '1e+'");
+    EXPECT_EQ(error_of("cube(@);"), "m.csg: line 1, column 6: unexpected character '@'");
+    EXPECT_EQ(error_of("cube(size = foo);"), "m.csg: line 1, column 13: expected a value, found 'foo'");
+}
+
+TEST(OpenScadParser, UnsupportedConstructsNameConstructAndLine) {
+    EXPECT_EQ(error_of("group() {\n  cube(1);\n  import(file = \"x.stl\");\n}"),
+              "m.csg: line 3: import() is not supported (external geometry: load the mesh file itself, or convert it)");
+    EXPECT_EQ(error_of("surface(file = \"h.dat\");"), "m.csg: line 1: surface() is not supported (height-map surfaces)");
+    EXPECT_EQ(error_of("\nlinear_extrude(height = 1) { text(\"hi\"); }"),
+              "m.csg: line 2: text() is not supported (fonts: OpenSCAD's text needs its font engine)");
+    EXPECT_EQ(error_of("projection(cut = false) { cube(1); }"),
+              "m.csg: line 1: projection() is not supported (projection of 3D solids to 2D)");
+    EXPECT_EQ(error_of("resize(newsize = [1, 2, 3]) { cube(1); }"),
+              "m.csg: line 1: resize() is not supported (resize needs the evaluated bounds of its children)");
+    EXPECT_EQ(error_of("linear_extrude(height = 1) { offset(delta = 1) { square(1); } }"),
+              "m.csg: line 1: offset() is not supported (sharp offsets (delta, chamfer); only the rounded offset r is "
+              "supported)");
+    EXPECT_EQ(error_of("frobnicate();"),
+              "m.csg: line 1: frobnicate() is not supported (not part of the OpenSCAD CSG subset rangequad reads)");
+    EXPECT_EQ(error_of("group() {\n square(2);\n}"),
+              "m.csg: line 2: square(): a 2D shape outside linear_extrude / rotate_extrude (only 3D models can be "
+              "rendered)");
+    EXPECT_EQ(error_of("multmatrix([[1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]) { cube(1); }"),
+              "m.csg: line 1: multmatrix(): m must be a 4x4 (or 3x4) matrix: row 0 has 3 entries");
+    EXPECT_EQ(error_of("group();"), "m.csg: the model is empty (no 3D solid)");
+}
+
+TEST(OpenScadParser, FragmentCountsFollowOpenScadsRule) {
+    EXPECT_EQ(openscad_fragments(2, 0, 2, 12), 7);   // torus_shell_cut's outer circle (MANIFEST: a 7-gon)
+    EXPECT_EQ(openscad_fragments(1, 0, 2, 12), 5);   // its inner circle
+    EXPECT_EQ(openscad_fragments(7, 0, 2, 12), 22);  // its sweep
+    EXPECT_EQ(openscad_fragments(25, 0, 2, 12), 30); // 360 / $fa wins
+    EXPECT_EQ(openscad_fragments(5, 2, 2, 12), 3);   // $fn below 3
+    EXPECT_EQ(openscad_fragments(5, 64, 2, 12), 64);
+}
+
+// ---------------------------------------------------------------- geometry against analytic answers
+
+TEST(OpenScadGeometry, PrimitivePlacement) {
+    const SdfNodePtr corner = parse_openscad_csg("cube(size = [2, 4, 6], center = false);", "m.csg");
+    EXPECT_NEAR(f(corner, 1, 2, 3), -1.0, 1e-12);       // centre of the non-centred cube
+    EXPECT_NEAR(f(corner, -0.5, 2, 3), 0.5, 1e-12);     // corner at the origin
+    EXPECT_NEAR(f(corner, 1, 2, 6.25), 0.25, 1e-12);
+    const SdfNodePtr centred = parse_openscad_csg("cube(size = 2, center = true);", "m.csg");
+    EXPECT_NEAR(f(centred, 0, 0, 1.5), 0.5, 1e-12);
+    const SdfNodePtr ball = parse_openscad_csg("sphere($fn = 6, r = 3);", "m.csg");
+    EXPECT_NEAR(f(ball, 0, 4, 0), 1.0, 1e-12);          // smooth whatever $fn says
+    const SdfNodePtr cyl = parse_openscad_csg("cylinder(h = 4, r1 = 1, r2 = 1, center = false);", "m.csg");
+    EXPECT_NEAR(f(cyl, 0, 0, -0.5), 0.5, 1e-12);        // base at z = 0
+    EXPECT_NEAR(f(cyl, 0, 0, 4.5), 0.5, 1e-12);
+    EXPECT_NEAR(f(cyl, 2, 0, 2), 1.0, 1e-12);
+    const SdfNodePtr cone = parse_openscad_csg("cylinder(h = 2, r1 = 2, r2 = 0, center = true);", "m.csg");
+    EXPECT_LT(f(cone, 1.9, 0, -0.99), 0.0);
+    EXPECT_GT(f(cone, 0.2, 0, 0.9), 0.0);               // r at z = 0.9 is 0.1
+    EXPECT_NEAR(f(cone, 0, 0, -1.5), 0.5, 1e-12);
+}
+
+TEST(OpenScadGeometry, MultmatrixWithShearAndNonUniformScaleHitsTheMappedSurface) {
+    Mat4 m;
+    m << 2.0, 0.7, 0.0, 1.0,  //
+        0.0, 0.5, 0.3, -2.0,  //
+        0.2, 0.0, 3.0, 0.5,   //
+        0, 0, 0, 1;
+    std::ostringstream text;
+    text << "multmatrix([[2, 0.7, 0, 1], [0, 0.5, 0.3, -2], [0.2, 0, 3, 0.5], [0, 0, 0, 1]]) { sphere(r = 1); }";
+    CsgSource s(parse_openscad_csg(text.str(), "m.csg"), "m");
+    const Mat4 inv = m.inverse();
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int hits = 0;
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 target = transform_point(m, 0.9 * Vec3(u(rng), u(rng), u(rng)).normalized() * std::abs(u(rng)));
+        const Vec3 dir = Vec3(u(rng), u(rng), u(rng)).normalized();
+        for (const Vec3& p : hits_along(s, target - 20 * dir, dir)) {
+            EXPECT_NEAR(transform_point(inv, p).norm(), 1.0, 1e-6);
+            ++hits;
+        }
+    }
+    EXPECT_GE(hits, 400);  // every ray passes through the inside: two hits each
+}
+
+TEST(OpenScadGeometry, DifferenceAndIntersection) {
+    const SdfNodePtr d = parse_openscad_csg(
+        "difference() { cube(size = 4, center = true); cylinder(h = 10, r1 = 1, r2 = 1, center = true); }", "m.csg");
+    EXPECT_GT(f(d, 0, 0, 0), 0.0);
+    EXPECT_LT(f(d, 1.5, 0, 0), 0.0);
+    CsgSource ds(d, "d");
+    const auto along_x = hits_along(ds, Vec3(-5, 0, 0), Vec3::UnitX());
+    ASSERT_EQ(along_x.size(), 4u);
+    EXPECT_NEAR(along_x[0].x(), -2, 1e-7);
+    EXPECT_NEAR(along_x[1].x(), -1, 1e-7);
+    EXPECT_NEAR(along_x[2].x(), 1, 1e-7);
+    EXPECT_NEAR(along_x[3].x(), 2, 1e-7);
+    const SdfNodePtr i = parse_openscad_csg("intersection() { cube(size = 4, center = true); sphere(r = 2.5); }", "m.csg");
+    EXPECT_LT(f(i, 1.9, 0, 0), 0.0);
+    EXPECT_GT(f(i, 1.9, 1.9, 0), 0.0);  // in the cube, outside the sphere
+    CsgSource is(i, "i");
+    const auto diag = hits_along(is, Vec3(-5, -5, -5), Vec3(1, 1, 1));
+    ASSERT_EQ(diag.size(), 2u);
+    EXPECT_NEAR(diag[0].norm(), 2.5, 1e-7);
+}
+
+TEST(OpenScadGeometry, HullOfEightSpheresIsARoundedBox) {
+    std::ostringstream t;
+    t << "hull() {";
+    for (int k = 0; k < 8; ++k)
+        t << "multmatrix([[1,0,0," << (k & 1 ? 3 : -3) << "],[0,1,0," << (k & 2 ? 2 : -2) << "],[0,0,1,"
+          << (k & 4 ? 1 : -1) << "],[0,0,0,1]]) { sphere(r = 0.5); }";
+    t << "}";
+    const SdfNodePtr hull = parse_openscad_csg(t.str(), "m.csg");
+    const SdfNodePtr truth = make_rounded_box(Vec3(7, 5, 3), 0.5);
+    const double diag = Vec3(7, 5, 3).norm();
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-4, 4);
+    double worst = 0.0;
+    for (int i = 0; i < 5000; ++i) {
+        const Vec3 p(u(rng), 0.7 * u(rng), 0.5 * u(rng));
+        const double exact = truth->evaluate(p);
+        if (std::abs(exact) < 0.05) worst = std::max(worst, std::abs(hull->evaluate(p) - exact));
+    }
+    std::printf("hull of 8 spheres vs rounded box near the surface: worst %.3g (%.3g%% of the diagonal)\n", worst,
+                100 * worst / diag);
+    EXPECT_LT(worst, 0.005 * diag);
+}
+
+TEST(OpenScadGeometry, ExtrusionsMatchAnalyticSolids) {
+    const SdfNodePtr le = parse_openscad_csg("linear_extrude(height = 4, center = true) { circle(r = 1.5); }", "m.csg");
+    const SdfNodePtr cyl = make_cylinder(1.5, 4);
+    const SdfNodePtr re = parse_openscad_csg(
+        "rotate_extrude(angle = 360) { multmatrix([[1,0,0,3],[0,1,0,0],[0,0,1,0],[0,0,0,1]]) { circle(r = 1); } }",
+        "m.csg");
+    const SdfNodePtr torus = make_torus(3, 1);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-5, 5);
+    for (int i = 0; i < 2000; ++i) {
+        const Vec3 p(u(rng), u(rng), u(rng));
+        EXPECT_NEAR(le->evaluate(p), cyl->evaluate(p), 1e-9);
+        EXPECT_NEAR(re->evaluate(p), torus->evaluate(p), 1e-9);
+    }
+    // A half sweep keeps y >= 0 only.
+    const SdfNodePtr half = parse_openscad_csg(
+        "rotate_extrude(angle = 180) { multmatrix([[1,0,0,3],[0,1,0,0],[0,0,1,0],[0,0,0,1]]) { circle(r = 1); } }",
+        "m.csg");
+    EXPECT_LT(f(half, 0, 3, 0), 0.0);
+    EXPECT_GT(f(half, 0, -3, 0), 0.0);
+    // A polygon with a hole (even-odd), extruded.
+    const SdfNodePtr ring = parse_openscad_csg(
+        "linear_extrude(height = 1) { polygon(points = [[-2,-2],[2,-2],[2,2],[-2,2],[-1,-1],[1,-1],[1,1],[-1,1]], "
+        "paths = [[0,1,2,3],[4,5,6,7]]); }",
+        "m.csg");
+    EXPECT_GT(f(ring, 0, 0, 0.5), 0.0);
+    EXPECT_NEAR(f(ring, 1.5, 0, 0.5), -0.5, 1e-12);
+    EXPECT_NEAR(f(ring, 0, 0, 0.5), 1.0, 1e-12);  // to the hole's edge
+}
+
+TEST(OpenScadGeometry, TwistedScaledExtrusionIsOneLipschitzAndTwistsClockwise) {
+    const SdfNodePtr tw = parse_openscad_csg(
+        "linear_extrude(height = 10, center = false, twist = 90, scale = [0.5, 0.8]) { square(size = [4, 1], center = true); }",
+        "m.csg");
+    // The bottom is the square; the top is rotated clockwise by 90 degrees (long side along y) and scaled.
+    EXPECT_LT(f(tw, 1.8, 0, 0.01), 0.0);
+    EXPECT_GT(f(tw, 0, 1.8, 0.01), 0.0);
+    EXPECT_LT(f(tw, 0, 1.0, 9.99), 0.0);   // 4 * 0.5 / 2 = 1 half length... scaled by the x factor, along y
+    EXPECT_GT(f(tw, 1.0, 0, 9.99), 0.0);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-4, 12);
+    double worst_ratio = 0.0;
+    for (int i = 0; i < 20000; ++i) {
+        const Vec3 p(0.5 * u(rng), 0.5 * u(rng), u(rng));
+        const Vec3 q = p + 0.05 * Vec3(u(rng), u(rng), u(rng)).normalized();
+        worst_ratio = std::max(worst_ratio, std::abs(tw->evaluate(p) - tw->evaluate(q)) / (p - q).norm());
+    }
+    EXPECT_LE(worst_ratio, 1.0 + 1e-6);
+}
+
+TEST(OpenScadGeometry, PolyhedronIsAnExactSolidEitherOrientation) {
+    const std::string cube_faces =
+        "polyhedron(points = [[0,0,0],[2,0,0],[2,2,0],[0,2,0],[0,0,2],[2,0,2],[2,2,2],[0,2,2]], "
+        "faces = [[0,1,2,3],[4,5,1,0],[7,6,5,4],[5,6,2,1],[6,7,3,2],[7,4,0,3]], convexity = 1);";
+    const SdfNodePtr p = parse_openscad_csg(cube_faces, "m.csg");
+    const SdfNodePtr truth = make_transform(make_box(Vec3(2, 2, 2)), [] {
+        Mat4 m = Mat4::Identity();
+        m.topRightCorner<3, 1>() = Vec3(1, 1, 1);
+        return m;
+    }());
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> u(-1, 3);
+    for (int i = 0; i < 1000; ++i) {
+        const Vec3 q(u(rng), u(rng), u(rng));
+        EXPECT_NEAR(p->evaluate(q), truth->evaluate(q), 1e-9) << q.transpose();
+    }
+    EXPECT_EQ(error_of("polyhedron(points = [[0,0,0],[1,0,0],[0,1,0]], faces = [[0,1,5]]);"),
+              "m.csg: line 1: polyhedron(): face 0 uses point 5.000000 of 3");
+}
+
+TEST(OpenScadGeometry, MinkowskiWithSphereRoundsABox) {
+    const SdfNodePtr m = parse_openscad_csg("minkowski() { cube(size = [4, 2, 2], center = true); sphere(r = 0.5); }", "m.csg");
+    const SdfNodePtr truth = make_rounded_box(Vec3(5, 3, 3), 0.5);
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(-3, 3);
+    double worst = 0.0;
+    for (int i = 0; i < 3000; ++i) {
+        const Vec3 p(u(rng), u(rng), u(rng));
+        if (std::abs(truth->evaluate(p)) < 0.05) worst = std::max(worst, std::abs(m->evaluate(p) - truth->evaluate(p)));
+    }
+    EXPECT_LT(worst, 0.002 * Vec3(5, 3, 3).norm());
+    // A non-convex solid offset by a sphere: f - r.
+    const SdfNodePtr nc = parse_openscad_csg(
+        "minkowski() { union() { cube(size = 2, center = true); multmatrix([[1,0,0,3],[0,1,0,0],[0,0,1,0],[0,0,0,1]]) "
+        "{ cube(size = 2, center = true); } } sphere(r = 0.25); }", "m.csg");
+    EXPECT_NEAR(f(nc, 0, 0, 1.5), 0.25, 1e-12);
+    EXPECT_NEAR(f(nc, 1.5, 0, 0), 0.25, 1e-12);
+}
+
+TEST(OpenScadGeometry, ScadWithoutOpenScadSaysWhatToDo) {
+    OpenScadOptions o;
+    o.openscad_program = "rangequad-no-such-openscad";
+    const std::string path = RQ_SHARED_DATA_DIR "/csg/cone_box.scad";
+    try {
+        read_openscad_scad(path, o);
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("install OpenSCAD"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("export the model with `openscad -o model.csg"), std::string::npos);
+    }
+    EXPECT_EQ(scene_kind_of("a/B.SCAD"), SceneKind::OpenScad);
+    EXPECT_EQ(scene_kind_of("a/b.csg"), SceneKind::OpenScadCsg);
+}
+
+// ---------------------------------------------------------------- against OpenSCAD's own exports
+
+class OpenScadReference : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(OpenScadReference, SmoothReadingMatchesTheDenseExport) {
+    const std::string name = GetParam();
+    double diag = 0.0;
+    const Agreement a = against_mesh(name + ".csg", name + ".ref.ply", {}, &diag);
+    std::printf("%s vs ref.ply: %zu hits compared, %.3f%% beyond 0.5%% of the diagonal, worst %.3g (%.3g%% of "
+                "diagonal), %.2f%% of %zu pixels differ in count\n",
+                name.c_str(), a.compared, 100.0 * a.beyond / std::max<size_t>(a.compared, 1), a.worst,
+                100 * a.worst / diag, 100.0 * a.count_mismatch / std::max<size_t>(a.covered, 1), a.covered);
+    EXPECT_GT(a.compared, 3000u);
+    EXPECT_LT(double(a.beyond), 0.01 * double(a.compared));
+    EXPECT_LT(double(a.count_mismatch), 0.03 * double(a.covered));
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedModels, OpenScadReference,
+                         ::testing::Values("sphere_bores", "pavilion", "candle_stand", "torus_shell_cut", "cone_box"));
+
+TEST(OpenScadReference, FacetsOptionMatchesOpenScadsCoarseRender) {
+    double diag = 0.0;
+    OpenScadOptions facets;
+    facets.facets = true;
+    const Agreement with = against_mesh("torus_shell_cut.csg", "torus_shell_cut.facets.ply", facets, &diag);
+    const Agreement without = against_mesh("torus_shell_cut.csg", "torus_shell_cut.facets.ply", {}, &diag);
+    std::printf("torus_shell_cut vs facets.ply: with --openscad-facets worst %.3g%% of diagonal, %.3f%% beyond 0.5%%, "
+                "%.2f%% count mismatch; smooth: worst %.3g%%, %.3f%% beyond\n",
+                100 * with.worst / diag, 100.0 * with.beyond / with.compared, 100.0 * with.count_mismatch / with.covered,
+                100 * without.worst / diag, 100.0 * without.beyond / without.compared);
+    EXPECT_LT(double(with.beyond), 0.01 * double(with.compared));
+    EXPECT_LT(double(with.count_mismatch), 0.03 * double(with.covered));
+    EXPECT_LT(with.worst, 0.5 * without.worst);  // the facets are what makes the difference
+}
+
+// ---------------------------------------------------------------- benchmark (reported, not asserted)
+
+TEST(OpenScadBenchmark, TwoHundredPrimitivesWithAndWithoutBvh) {
+    std::ostringstream t;
+    t << "union() {";
+    for (int i = 0; i < 10; ++i)
+        for (int j = 0; j < 20; ++j) {
+            t << "multmatrix([[1,0,0," << 3 * i << "],[0,1,0," << 3 * j << "],[0,0,1,0],[0,0,0,1]]) { ";
+            if ((i + j) % 2) t << "sphere(r = 1.2);";
+            else t << "cylinder(h = 3, r1 = 1, r2 = 1, center = true);";
+            t << " }";
+        }
+    t << "}";
+    for (bool bvh : {false, true}) {
+        OpenScadOptions o;
+        o.bvh_unions = bvh;
+        CsgSource s(parse_openscad_csg(t.str(), "grid.csg", o), "grid");
+        AcquisitionOptions ao;
+        ao.resolution = 100;
+        ao.views = 6;
+        AcquisitionReport rep;
+        acquire_range_images(s, ao, &rep);
+        std::printf("200-primitive union, %s: %zu hits in %.3f s = %.3g M hits/s\n", bvh ? "BVH" : "flat list", rep.hits,
+                    rep.seconds, rep.hits / rep.seconds * 1e-6);
+        EXPECT_GT(rep.hits, 0u);
+    }
+}
