@@ -15,7 +15,9 @@
 // Accuracy of the distance bounds (all 1-Lipschitz with the right sign, so CsgSource finds every crossing):
 //   - primitives, 2D shapes, plain extrusions, polyhedra: exact signed distance (up to CSG/transform bounds);
 //   - hull() and minkowski() of convex primitives: the polytope cut by supporting planes in 2000 directions
-//     (Fibonacci lattice) plus the face normals of the boxes involved: exact for hulls of boxes, and for curved
+//     (Fibonacci lattice) plus the boxes' face normals, arcs between them and normals of planes through triples of
+//     sphere / disk centres: exact for hulls of boxes (measured: hull of 8 spheres vs the rounded box 6e-5 of the
+//     diagonal), and for curved
 //     parts the surface lies at most r (1 / cos(a) - 1) ~ 1e-3 r outside the true one (a ~ 2.6 degrees,
 //     the largest angle between a normal and the nearest lattice direction, r the local radius of curvature);
 //   - minkowski(solid, sphere(r)) of a non-convex solid: f - r, exact where f is an exact distance (primitives,

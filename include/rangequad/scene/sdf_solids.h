@@ -38,6 +38,8 @@ struct ConvexSolidOptions {
 
 // The polytope {x : n_i . x <= h(n_i)} over the directions: it contains K and touches it in every direction.
 // f = max_i (n_i . x - h(n_i)): 1-Lipschitz, the exact signed distance of the polytope inside and on faces.
+// Beyond the box grown by 5% the box distance is returned instead (cheaper; a lower bound on the distance, so a
+// safe march step, though not continuous with the inner value). make_polyhedron culls the same way.
 SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOptions& options = {});
 
 // A closed triangle mesh as an exact solid: the distance to the nearest triangle, negative where the
