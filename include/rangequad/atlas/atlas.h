@@ -34,12 +34,16 @@ struct AtlasOptions {
     double max_view_angle_deg = 60.0;
     // A kept triangle's 3D edges are at most this many times the pixel footprint times the edge's length in
     // pixels (1 for the axis edges, sqrt 2 for the diagonal). The footprint is the pixel spacing of an
-    // orthographic view, depth / f of a pinhole one.
+    // orthographic view, depth / f of a pinhole one. At least 1 (a head-on flat triangle's edges are 1).
     double max_edge_stretch = 3.0;
 
     // Overlaps (Sec. 5). Two triangles of different images overlap when the projection of one into the
     // other's image overlaps it with positive area, their planes are closer than epsilon_d, and their
-    // normals differ by less than epsilon_n.
+    // normals differ by less than epsilon_n. An area counts as positive above 1e-6 of a grid triangle's
+    // pixel area, so round-off slivers along shared edges and touching corners are not overlaps.
+    // The plane distance of a pair is the larger of the distances of each triangle's centroid to the other's
+    // plane; the pair passes when it is below epsilon_d times the larger of the two triangles' footprints (so
+    // the test is symmetric). Overlap areas must be positive in both images, for the same reason.
     double epsilon_d = 1.0;         // in pixel footprints of the triangle's own image
     double epsilon_n_deg = 30.0;    // degrees
     // Closure of the overlap relation: if T and T' both overlap T0 and their overlap areas inside T0
@@ -47,6 +51,7 @@ struct AtlasOptions {
     int closure_passes = 3;
     // Sample points per triangle for the energy weights of Eq. (9) (the areas of the sub-domains Q_m are
     // estimated by counting, at each sample, the triangles of other images covering it).
+    // The samples are the centroids of the k x k congruent sub-triangles of T, k = ceil(sqrt(samples)).
     int energy_weight_samples = 16;
 };
 
@@ -99,7 +104,16 @@ struct AtlasStats {
     size_t closure_pairs = 0;       // of those, added by the closure
     size_t dropped_grazing = 0;     // triangles with all corners present, dropped by the view angle test
     size_t dropped_stretched = 0;   // ... dropped by the edge test (depth discontinuities, silhouettes)
-    double seconds_triangulation = 0.0, seconds_overlaps = 0.0, seconds_weights = 0.0;
+    // ... dropped because the samples' own normals face away from the camera: exit layers, where the ray
+    // leaves the solid. Their geometric normal (wound by the grid) still faces the camera, so only the
+    // sample normals can tell; with 26 views these samples repeat the entry layer of the opposite view.
+    // Views without normals keep them.
+    size_t dropped_back_facing = 0;
+    // Closure candidates (overlap polygons intersecting inside a common partner) not added because the
+    // overlap of the two, measured by projecting one into the other's image, has zero area.
+    size_t closure_rejected_zero_area = 0;
+    int closure_passes_run = 0;     // closure passes that were run (the last one added nothing, or the limit)
+    double seconds_triangulation = 0.0, seconds_overlaps = 0.0, seconds_closure = 0.0, seconds_weights = 0.0;
 };
 
 struct Atlas {
@@ -109,6 +123,11 @@ struct Atlas {
     std::vector<std::array<Vec3f, 3>> triangle_corners;  // world positions, in the corner order above
     std::vector<Vec3f> triangle_normal;                   // unit, facing the camera (outward)
     std::vector<float> triangle_area;                     // 3D area
+    // Index of the triangle in its image's triangle_of_cell: ((r - cell_v0) * cells_w + (u - cell_u0)) * 2 + h.
+    std::vector<uint32_t> triangle_cell;
+    // Scene units per pixel at the triangle's centroid in its own image (the unit of epsilon_d and of the
+    // edge test): the spacing of an orthographic view, depth / min(fx, fy) of a pinhole one.
+    std::vector<float> triangle_footprint;
     // Overlaps of triangle t: overlaps[overlap_offset[t] .. overlap_offset[t + 1]), sorted by `other`.
     std::vector<uint32_t> overlap_offset;
     std::vector<Overlap> overlaps;

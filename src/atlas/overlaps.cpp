@@ -1,0 +1,338 @@
+// Step 2 of the atlas: the overlap relation of Sec. 5. Two triangles of different images overlap when
+// (i) the projection of one into the other's image overlaps it with positive area, (ii) their planes are
+// closer than epsilon_d and (iii) their normals differ by less than epsilon_n. For every overlapping pair
+// both triangles get an entry with the figures the FEM constraints of Appendix B need, each measured in its
+// own image.
+//
+// Search: no global spatial structure. Image pairs are culled by 3D boxes and normal cones; inside a pair,
+// each triangle of one image is projected into the other, and the few cells under its pixel bounding box are
+// the candidates (the other image's grid is its own spatial index).
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "atlas_internal.h"
+
+namespace rangequad {
+namespace atlas_detail {
+
+ImageProjector::ImageProjector(const Camera& camera) {
+    orthographic_ = camera.projection == Projection::Orthographic;
+    r_ = camera.world_from_camera.topLeftCorner<3, 3>();
+    rt_ = r_.transpose();
+    origin_ = camera.camera_origin();
+    forward_ = camera.forward().normalized();
+    spacing_ = camera.pixel_spacing;
+    inv_spacing_ = 1.0 / camera.pixel_spacing;
+    fx_ = camera.fx;
+    fy_ = camera.fy;
+    f_min_ = std::min(camera.fx, camera.fy);
+    cx_ = camera.cx;
+    cy_ = camera.cy;
+}
+
+Vec3 ImageProjector::lift(const Vec2& p, const Vec3& point, const Vec3& normal) const {
+    Vec3 o, d;
+    if (orthographic_) {
+        o = origin_ + r_ * Vec3((p.x() - cx_) * spacing_, (p.y() - cy_) * spacing_, 0.0);
+        d = forward_;
+    } else {
+        o = origin_;
+        d = r_ * Vec3((p.x() - cx_) / fx_, (p.y() - cy_) / fy_, 1.0);
+    }
+    const double den = normal.dot(d);
+    // A plane seen edge-on has no lift; the triangles of the atlas face their camera, so this is a guard.
+    if (std::abs(den) < 1e-300) return point;
+    return o + (normal.dot(point - o) / den) * d;
+}
+
+std::array<Vec2, 3> triangle_pixels(const TriangleRef& ref) {
+    const double u = ref.u, r = ref.r;
+    if (ref.half == 0) return {Vec2(u, r), Vec2(u, r + 1), Vec2(u + 1, r)};
+    return {Vec2(u + 1, r), Vec2(u, r + 1), Vec2(u + 1, r + 1)};
+}
+
+double polygon_area(const Polygon& poly) {
+    double a = 0.0;
+    for (int i = 0; i < poly.n; ++i) {
+        const Vec2& p = poly.p[size_t(i)];
+        const Vec2& q = poly.p[size_t((i + 1) % poly.n)];
+        a += p.x() * q.y() - q.x() * p.y();
+    }
+    return 0.5 * a;
+}
+
+Vec2 polygon_centroid(const Polygon& poly) {
+    // Area centroid, with coordinates taken relative to the first vertex to keep the cancellation small.
+    const Vec2 o = poly.p[0];
+    double a = 0.0;
+    Vec2 c = Vec2::Zero();
+    for (int i = 1; i + 1 < poly.n; ++i) {
+        const Vec2 p = poly.p[size_t(i)] - o, q = poly.p[size_t(i + 1)] - o;
+        const double w = p.x() * q.y() - q.x() * p.y();
+        a += w;
+        c += w * (p + q);
+    }
+    if (std::abs(a) < 1e-300) return o;
+    return o + c / (3.0 * a);
+}
+
+bool ccw_triangle(const std::array<Vec2, 3>& t, double min_area, Polygon& out) {
+    const double a2 = cross2(t[0], t[1], t[2]);
+    if (!(std::abs(a2) > 2.0 * min_area)) return false;  // also rejects NaN
+    out.n = 3;
+    out.p[0] = t[0];
+    if (a2 > 0) { out.p[1] = t[1]; out.p[2] = t[2]; }
+    else { out.p[1] = t[2]; out.p[2] = t[1]; }
+    return true;
+}
+
+void clip_convex(const Polygon& subject, const Polygon& clip, Polygon& out) {
+    Polygon a = subject, b;
+    for (int e = 0; e < clip.n && a.n > 0; ++e) {
+        const Vec2& c0 = clip.p[size_t(e)];
+        const Vec2& c1 = clip.p[size_t((e + 1) % clip.n)];
+        b.n = 0;
+        for (int i = 0; i < a.n; ++i) {
+            const Vec2& p = a.p[size_t(i)];
+            const Vec2& q = a.p[size_t((i + 1) % a.n)];
+            const double sp = cross2(c0, c1, p), sq = cross2(c0, c1, q);
+            const bool pin = sp >= 0.0, qin = sq >= 0.0;
+            if (pin && b.n < Polygon::capacity) b.p[size_t(b.n++)] = p;
+            if (pin != qin && b.n < Polygon::capacity) {
+                const double t = sp / (sp - sq);  // sp and sq have strictly different signs here
+                b.p[size_t(b.n++)] = p + t * (q - p);
+            }
+        }
+        a = b;
+    }
+    out = a;
+}
+
+std::array<float, 3> barycentric_clamped(const std::array<Vec2, 3>& t, const Vec2& p) {
+    const double a = cross2(t[0], t[1], t[2]);
+    double l0 = cross2(p, t[1], t[2]) / a, l1 = cross2(t[0], p, t[2]) / a, l2 = cross2(t[0], t[1], p) / a;
+    l0 = std::max(l0, 0.0);
+    l1 = std::max(l1, 0.0);
+    l2 = std::max(l2, 0.0);
+    const double s = l0 + l1 + l2;
+    if (!(s > 0.0)) return {1.0f / 3, 1.0f / 3, 1.0f / 3};
+    return {float(l0 / s), float(l1 / s), float(l2 / s)};
+}
+
+bool measure_overlap(const Atlas& atlas, const BuildContext& ctx, uint32_t self, uint32_t other,
+                     const std::array<Vec2, 3>& other_in_self, Overlap& out) {
+    const std::array<Vec2, 3> self_px = triangle_pixels(atlas.triangle_ref(self));
+    Polygon subject, clip, overlap;
+    ccw_triangle(self_px, 0.0, subject);
+    if (!ccw_triangle(other_in_self, kMinOverlapAreaPx, clip)) return false;
+    clip_convex(subject, clip, overlap);
+    if (overlap.n < 3) return false;
+    const double area = polygon_area(overlap);
+    if (!(area > kMinOverlapAreaPx)) return false;
+    // A_ij / A_i, both in T_i's image plane (Appendix B); a grid triangle has pixel area 1/2.
+    out.other = other;
+    out.area_ratio = float(area / 0.5);
+    out.from_closure = false;
+    // c_ij, the overlap's barycenter, and phi_m(c_ij): barycentric coordinates in the 2D triangle D^i.
+    const Vec2 c = polygon_centroid(overlap);
+    out.barycenter_self = barycentric_clamped(self_px, c);
+    // tau_ij(c_ij) = P^j((P^i)^-1 (c_ij)): lift onto T_i's 3D plane along image i's ray, project into image j.
+    const uint32_t img_self = atlas.triangle_image[self], img_other = atlas.triangle_image[other];
+    const Vec3 x = ctx.projector[img_self].lift(c, atlas.triangle_corners[self][0].cast<double>(),
+                                                atlas.triangle_normal[self].cast<double>());
+    Vec2 c_other;
+    if (!ctx.projector[img_other].to_pixel(x, c_other)) return false;
+    out.barycenter_other = barycentric_clamped(triangle_pixels(atlas.triangle_ref(other)), c_other);
+    return true;
+}
+
+bool measure_overlap(const Atlas& atlas, const BuildContext& ctx, uint32_t self, uint32_t other, Overlap& out) {
+    const ImageProjector& proj = ctx.projector[atlas.triangle_image[self]];
+    std::array<Vec2, 3> px;
+    for (int c = 0; c < 3; ++c)
+        if (!proj.to_pixel(atlas.triangle_corners[other][size_t(c)], px[size_t(c)])) return false;
+    return measure_overlap(atlas, ctx, self, other, px, out);
+}
+
+void merge_overlaps(std::vector<std::vector<OwnedOverlap>>& batches, Atlas& atlas) {
+    const size_t nt = atlas.triangle_count();
+    std::vector<uint32_t> count(nt, 0);
+    const bool had = atlas.overlap_offset.size() == nt + 1;
+    for (size_t t = 0; had && t < nt; ++t) count[t] = atlas.overlap_offset[t + 1] - atlas.overlap_offset[t];
+    for (const auto& batch : batches)
+        for (const auto& e : batch) ++count[e.self];
+    std::vector<uint32_t> offset(nt + 1, 0);
+    for (size_t t = 0; t < nt; ++t) offset[t + 1] = offset[t] + count[t];
+    std::vector<Overlap> merged(offset[nt]);
+    std::vector<uint32_t> cursor(offset.begin(), offset.end() - 1);
+    for (size_t t = 0; had && t < nt; ++t)
+        for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) merged[cursor[t]++] = atlas.overlaps[k];
+    atlas.overlaps = std::vector<Overlap>();  // release before the batches are copied in
+    for (auto& batch : batches) {
+        for (const auto& e : batch) merged[cursor[e.self]++] = e.overlap;
+        batch = std::vector<OwnedOverlap>();
+    }
+    // Each list holds each partner once, so sorting by `other` fixes the order whatever the thread count.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t t = range.begin(); t != range.end(); ++t)
+            std::sort(merged.begin() + offset[t], merged.begin() + offset[t + 1],
+                      [](const Overlap& a, const Overlap& b) { return a.other < b.other; });
+    });
+    atlas.overlap_offset = std::move(offset);
+    atlas.overlaps = std::move(merged);
+}
+
+namespace {
+
+// What the image-pair culling needs of an image.
+struct ImageBounds {
+    Box3 box;             // of its triangles' corners, expanded by epsilon_d footprints
+    Vec3 mean_normal;     // unit
+    double spread = 0.0;  // largest angle between a triangle normal and mean_normal (the normal cone)
+    double max_footprint = 0.0;
+};
+
+ImageBounds image_bounds(const Atlas& atlas, uint32_t image, double epsilon_d) {
+    const AtlasImage& img = atlas.images[image];
+    ImageBounds b;
+    Vec3 sum = Vec3::Zero();
+    for (uint32_t t = img.first_triangle; t < img.first_triangle + img.triangle_count; ++t) {
+        for (const auto& x : atlas.triangle_corners[t]) b.box.extend(x.cast<double>());
+        sum += atlas.triangle_normal[t].cast<double>();
+        b.max_footprint = std::max(b.max_footprint, double(atlas.triangle_footprint[t]));
+    }
+    b.mean_normal = sum.norm() > 0 ? Vec3(sum.normalized()) : Vec3::UnitZ();
+    double min_cos = 1.0;
+    for (uint32_t t = img.first_triangle; t < img.first_triangle + img.triangle_count; ++t)
+        min_cos = std::min(min_cos, b.mean_normal.dot(atlas.triangle_normal[t].cast<double>()));
+    b.spread = std::acos(std::clamp(min_cos, -1.0, 1.0));
+    const double pad = epsilon_d * b.max_footprint;
+    b.box.min().array() -= pad;
+    b.box.max().array() += pad;
+    return b;
+}
+
+inline Vec3 centroid(const std::array<Vec3f, 3>& c) {
+    return (c[0].cast<double>() + c[1].cast<double>() + c[2].cast<double>()) / 3.0;
+}
+
+struct PairResult {
+    std::vector<OwnedOverlap> entries;
+    size_t candidates = 0;
+};
+
+// All overlapping triangle pairs between images a and b (a != b): triangles of b are projected into a.
+void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const AtlasOptions& options, uint32_t a,
+                            uint32_t b, const Box3& box_a, double max_footprint_b, PairResult& result) {
+    const AtlasImage& ia = atlas.images[a];
+    const AtlasImage& ib = atlas.images[b];
+    const ImageProjector& pa = ctx.projector[a];
+    const double cos_n = std::cos(options.epsilon_n_deg * M_PI / 180.0);
+
+    Box3 vertex_box = box_a;
+    const double grow = 2.0 * options.max_edge_stretch * std::sqrt(2.0) * max_footprint_b;
+    vertex_box.min().array() -= grow;
+    vertex_box.max().array() += grow;
+    // b's vertices projected into a once (each is shared by up to six triangles).
+    std::vector<Vec2> vproj(ib.vertex_position.size());
+    std::vector<uint8_t> vok(ib.vertex_position.size(), 0);
+    for (size_t k = 0; k < vproj.size(); ++k) {
+        const Vec3f& x = ib.vertex_position[k];
+        if (std::isnan(x.x()) || !vertex_box.contains(x.cast<double>())) continue;
+        vok[k] = pa.to_pixel(x, vproj[k]) ? 1 : 0;
+    }
+    const int u_lo = ia.cell_u0, u_hi = ia.cell_u0 + ia.cells_w - 1;
+    const int r_lo = ia.cell_v0, r_hi = ia.cell_v0 + ia.cells_h - 1;
+
+    for (uint32_t tb = ib.first_triangle; tb < ib.first_triangle + ib.triangle_count; ++tb) {
+        const TriangleRef rb = atlas.triangle_ref(tb);
+        const auto pb = triangle_pixels(rb);
+        std::array<Vec2, 3> in_a;
+        bool ok = true;
+        for (int c = 0; c < 3 && ok; ++c) {
+            const size_t k = ib.vertex_index(int(pb[size_t(c)].x()), int(pb[size_t(c)].y()));
+            ok = vok[k] != 0;
+            in_a[size_t(c)] = vproj[k];
+        }
+        // vertex_box is a's padded box grown by the longest edge a kept triangle of b can have, so a triangle
+        // with a corner outside it lies wholly outside a's padded box.
+        if (!ok) continue;
+        const double umin = std::min({in_a[0].x(), in_a[1].x(), in_a[2].x()});
+        const double umax = std::max({in_a[0].x(), in_a[1].x(), in_a[2].x()});
+        const double vmin = std::min({in_a[0].y(), in_a[1].y(), in_a[2].y()});
+        const double vmax = std::max({in_a[0].y(), in_a[1].y(), in_a[2].y()});
+        const int cu0 = std::max(u_lo, int(std::floor(umin))), cu1 = std::min(u_hi, int(std::ceil(umax)) - 1);
+        const int cr0 = std::max(r_lo, int(std::floor(vmin))), cr1 = std::min(r_hi, int(std::ceil(vmax)) - 1);
+        if (cu0 > cu1 || cr0 > cr1) continue;
+        const Vec3 nb = atlas.triangle_normal[tb].cast<double>();
+        const Vec3 cb = centroid(atlas.triangle_corners[tb]);
+        const double fb = atlas.triangle_footprint[tb];
+        for (int r = cr0; r <= cr1; ++r)
+            for (int u = cu0; u <= cu1; ++u)
+                for (int h = 0; h < 2; ++h) {
+                    const int32_t la = ia.local_triangle(u, r, h);
+                    if (la < 0) continue;
+                    const uint32_t ta = ia.first_triangle + uint32_t(la);
+                    ++result.candidates;
+                    // (iii) normals.
+                    const Vec3 na = atlas.triangle_normal[ta].cast<double>();
+                    if (na.dot(nb) < cos_n) continue;
+                    // (ii) plane distance: each centroid against the other's plane, the larger, in the
+                    // larger footprint (symmetric in a and b).
+                    const Vec3 ca = centroid(atlas.triangle_corners[ta]);
+                    const double dist = std::max(std::abs(na.dot(cb - ca)), std::abs(nb.dot(ca - cb)));
+                    if (!(dist < options.epsilon_d * std::max(double(atlas.triangle_footprint[ta]), fb))) continue;
+                    // (i) positive overlap area, in both images so the relation is symmetric.
+                    OwnedOverlap ea{ta, {}}, eb{tb, {}};
+                    if (!measure_overlap(atlas, ctx, ta, tb, in_a, ea.overlap)) continue;
+                    if (!measure_overlap(atlas, ctx, tb, ta, eb.overlap)) continue;
+                    result.entries.push_back(ea);
+                    result.entries.push_back(eb);
+                }
+    }
+}
+
+}  // namespace
+
+void find_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas) {
+    const uint32_t ni = uint32_t(atlas.images.size());
+    std::vector<ImageBounds> bounds(ni);
+    tbb::parallel_for(uint32_t(0), ni, [&](uint32_t i) { bounds[i] = image_bounds(atlas, i, options.epsilon_d); });
+
+    // Image pairs that can hold an overlap: padded boxes meet, and some normal of one is within epsilon_n of
+    // some normal of the other (normal cones; for orthographic views this is the view-direction test).
+    const double eps_n = options.epsilon_n_deg * M_PI / 180.0;
+    std::vector<std::array<uint32_t, 2>> pairs;
+    for (uint32_t a = 0; a < ni; ++a)
+        for (uint32_t b = a + 1; b < ni; ++b) {
+            if (!bounds[a].box.intersects(bounds[b].box)) continue;
+            const double angle = std::acos(std::clamp(bounds[a].mean_normal.dot(bounds[b].mean_normal), -1.0, 1.0));
+            if (angle > bounds[a].spread + bounds[b].spread + eps_n) continue;
+            pairs.push_back({a, b});
+        }
+
+    std::vector<PairResult> results(pairs.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 1), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t k = range.begin(); k != range.end(); ++k) {
+            const uint32_t a = pairs[k][0], b = pairs[k][1];
+            // Project the image with fewer triangles into the other: fewer projections, same pairs.
+            if (atlas.images[b].triangle_count <= atlas.images[a].triangle_count)
+                overlaps_of_image_pair(atlas, ctx, options, a, b, bounds[a].box, bounds[b].max_footprint, results[k]);
+            else
+                overlaps_of_image_pair(atlas, ctx, options, b, a, bounds[b].box, bounds[a].max_footprint, results[k]);
+        }
+    });
+    std::vector<std::vector<OwnedOverlap>> batches(results.size());
+    for (size_t k = 0; k < results.size(); ++k) {
+        atlas.stats.candidate_pairs += results[k].candidates;
+        batches[k] = std::move(results[k].entries);
+    }
+    results.clear();
+    merge_overlaps(batches, atlas);
+    atlas.stats.overlap_pairs = atlas.overlaps.size() / 2;
+}
+
+}  // namespace atlas_detail
+}  // namespace rangequad
