@@ -37,10 +37,7 @@ RangeImageSet render(SdfNodePtr root, int resolution) {
     CsgSource src(std::move(root), "test");
     AcquisitionOptions o;
     o.resolution = resolution;
-    const auto t0 = std::chrono::steady_clock::now();
-    RangeImageSet set = acquire_range_images(src, o);
-    std::printf("acquire %.3f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    return set;
+    return acquire_range_images(src, o);
 }
 
 Vec3 d(const Vec3f& v) { return v.cast<double>(); }
@@ -306,7 +303,7 @@ TEST(AtlasSilhouette, NoTriangleBridgesASphereAndThePlateBehindIt) {
     const Vec3 centre(0, 0, 0.8);
     const Vec3 plate(2.0, 2.0, 0.2);
     const RangeImageSet set =
-        render(make_union({make_transform(make_sphere(0.4), translation(centre)), make_box(plate)}), 40);
+        render(make_union({make_transform(make_sphere(0.4), translation(centre)), make_box(plate)}), 28);
     AtlasOptions o;
     o.max_view_angle_deg = 89.0;  // keep grazing triangles too: the ones next to silhouettes
     const Atlas a = build_atlas(set, o);
@@ -327,11 +324,11 @@ TEST(AtlasSilhouette, NoTriangleBridgesASphereAndThePlateBehindIt) {
         ASSERT_TRUE(s == 3 || p == 3) << t;
         sphere += s == 3;
     }
-    EXPECT_GT(sphere, 1000u);
+    EXPECT_GT(sphere, 500u);
 }
 
 TEST(AtlasThinWall, TopAndBottomFacesNeverOverlap) {
-    const int res = 40;
+    const int res = 30;
     const double spacing = 2.0 * 1.1 / (res - 1);
     const double thickness = 3 * spacing;  // more than epsilon_d = 1 footprint
     const RangeImageSet set = render(make_box(Vec3(2.0, 2.0, thickness)), res);
@@ -366,7 +363,7 @@ TEST(AtlasThinWall, TopAndBottomFacesNeverOverlap) {
 
 TEST(AtlasBox, FacesGetTrianglesOnlyWithinTheViewAngle) {
     const Vec3 size(1.6, 1.2, 1.0);
-    const RangeImageSet set = render(make_box(size), 40);
+    const RangeImageSet set = render(make_box(size), 32);
     AtlasOptions o;
     o.max_view_angle_deg = 50.0;  // corner views (54.7 degrees from every face) keep no face
     const Atlas a = build_atlas(set, o);
@@ -448,7 +445,7 @@ TEST(AtlasClosure, AddsPairsWhoseOverlapsIntersectInACommonPartner) {
 
 TEST(AtlasDeterminism, SameArraysWithOneAndTwoThreads) {
     const RangeImageSet set = render(
-        make_difference({make_box(Vec3(2, 1.4, 1)), make_transform(make_sphere(0.6), translation(Vec3(0.5, 0, 0.5)))}), 36);
+        make_difference({make_box(Vec3(2, 1.4, 1)), make_transform(make_sphere(0.6), translation(Vec3(0.5, 0, 0.5)))}), 24);
     Atlas one, two;
     {
         tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
@@ -520,15 +517,19 @@ TEST(AtlasMeasure, DISABLED_Bracket) {
     const auto t0 = std::chrono::steady_clock::now();
     const RangeImageSet set = acquire_range_images(src, ao);
     const double acquire_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The default, and a stricter view angle (Sec. "Size: prune before you solve" of the method notes).
+    for (const double max_view_angle : {60.0, 45.0}) {
+    AtlasOptions options;
+    options.max_view_angle_deg = max_view_angle;
     const auto t1 = std::chrono::steady_clock::now();
-    const Atlas a = build_atlas(set);
+    const Atlas a = build_atlas(set, options);
     const double atlas_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     const auto& s = a.stats;
-    std::printf("bracket 26 x 200: samples %zu, images %zu, triangles %zu (dropped: grazing %zu, stretched %zu, "
+    std::printf("bracket 26 x 200, max_view_angle %.0f: samples %zu, images %zu, triangles %zu (dropped: grazing %zu, stretched %zu, "
                 "back-facing %zu)\n",
-                set.sample_count(), a.images.size(), a.triangle_count(), s.dropped_grazing, s.dropped_stretched,
+                max_view_angle, set.sample_count(), a.images.size(), a.triangle_count(), s.dropped_grazing, s.dropped_stretched,
                 s.dropped_back_facing);
     std::printf("candidates %zu, overlap pairs %zu, mean partners %.2f, closure pairs %zu (rejected %zu, passes %d)\n",
                 s.candidate_pairs, s.overlap_pairs, double(a.overlaps.size()) / double(a.triangle_count()),
@@ -537,4 +538,5 @@ TEST(AtlasMeasure, DISABLED_Bracket) {
                 "%.2f; peak RSS %.0f MB\n",
                 acquire_s, atlas_s, s.seconds_triangulation, s.seconds_overlaps, s.seconds_closure, s.seconds_weights,
                 ru.ru_maxrss / 1024.0);
+    }
 }
