@@ -135,7 +135,7 @@ TEST_F(AtlasSphere, TrianglesLieOnTheSphereAndFaceOutward) {
     const double tol = 1e-4 * 2.0 * std::sqrt(3.0);
     double mean_angle = 0;
     // An inscribed triangle's normal points at its circumcentre, off the centroid for the stretched, obtuse
-    // triangles near the 60 degree rim: a few degrees at worst, much less on average.
+    // triangles near the rim of the view angle: a few degrees at worst, much less on average.
     const double cos5 = std::cos(5.0 * kPi / 180), cos_view = std::cos(options_.max_view_angle_deg * kPi / 180);
     for (uint32_t t = 0; t < a.triangle_count(); ++t) {
         const Vec3 radial = centroid(a, t).normalized();
@@ -146,13 +146,13 @@ TEST_F(AtlasSphere, TrianglesLieOnTheSphereAndFaceOutward) {
         const Vec3 to_camera = -a.images[a.triangle_image[t]].camera.forward();
         ASSERT_GT(radial.dot(to_camera), std::cos((options_.max_view_angle_deg + 1.0) * kPi / 180));
         ASSERT_GT(d(a.triangle_normal[t]).dot(to_camera), cos_view - 1e-6);
-        // Edges: on a sphere seen within 60 degrees an axis edge spans at most spacing / cos(61 deg); the
+        // Edges: on a sphere seen within the view angle an axis edge spans at most spacing / cos(angle + 1 deg); the
         // diagonal sqrt 2 times that.
         for (int c = 0; c < 3; ++c) {
             const auto p = a.corner_pixel(t, c), q = a.corner_pixel(t, (c + 1) % 3);
             const double px = std::hypot(p[0] - q[0], p[1] - q[1]);
             const double len = (d(a.triangle_corners[t][size_t(c)]) - d(a.triangle_corners[t][size_t((c + 1) % 3)])).norm();
-            ASSERT_LT(len, px * spacing() / std::cos(61.0 * kPi / 180)) << t;
+            ASSERT_LT(len, px * spacing() / std::cos((options_.max_view_angle_deg + 1.0) * kPi / 180)) << t;
         }
         EXPECT_NEAR(a.triangle_area[t],
                     0.5 * (d(a.triangle_corners[t][1]) - d(a.triangle_corners[t][0]))
@@ -176,8 +176,9 @@ TEST_F(AtlasSphere, EnergyWeightsCountEveryPointOnce) {
     }
     // Eq. (9): coverage counted once is the sphere's area.
     EXPECT_NEAR(weighted, 4 * kPi, 0.03 * 4 * kPi);
-    // Unweighted, every view contributes its cap of normals within 60 degrees: 2 pi (1 - cos 60) = pi each.
-    EXPECT_NEAR(plain, 26 * kPi, 0.04 * 26 * kPi);
+    // Unweighted, every view contributes its cap of normals within the view angle: 2 pi (1 - cos angle) each.
+    const double cap = 2 * kPi * (1 - std::cos(options_.max_view_angle_deg * kPi / 180));
+    EXPECT_NEAR(plain, 26 * cap, 0.04 * 26 * cap);
 }
 
 TEST_F(AtlasSphere, OverlapsAreSymmetricAndWellFormed) {
@@ -518,7 +519,7 @@ TEST(AtlasMeasure, DISABLED_Bracket) {
     const RangeImageSet set = acquire_range_images(src, ao);
     const double acquire_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // The default, and a stricter view angle (Sec. "Size: prune before you solve" of the method notes).
-    for (const double max_view_angle : {60.0, 45.0}) {
+    for (const double max_view_angle : {50.0, 45.0}) {
     AtlasOptions options;
     options.max_view_angle_deg = max_view_angle;
     const auto t1 = std::chrono::steady_clock::now();
