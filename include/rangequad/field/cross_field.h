@@ -27,19 +27,36 @@ struct FieldGraph {
 };
 
 struct CrossFieldOptions {
-    // Overall scale of the soft alignment terms against smoothness.
+    // Overall scale of the soft alignment terms against smoothness (lambda: the term of node i is
+    // lambda * area_i * align_weight_i * |z_i - a_i|^2). >= 0.
     double alignment_strength = 1.0;
+    // Inverse power iterations for components without alignment (each one is a back-substitution with the
+    // factorization already made for the alignment solve). The iteration stops earlier once the field of
+    // every such component moves by less than eigen_tolerance (relative, in the 2-norm of z).
+    int max_eigen_iterations = 40;
+    double eigen_tolerance = 1e-7;
 };
 
 struct CrossFieldResult {
     std::vector<Vec3> direction;  // per node: unit tangent vector u; the cross is u, n x u, -u, -n x u
+    // sum_e w_e |z_a - rho_ab z_b|^2 of the returned (unit) field: the smoothness term alone.
     double smoothness_energy = 0.0;
     int hard_constraints = 0;
+    int components = 0;            // connected components of the graph (isolated nodes count)
+    int unaligned_components = 0;  // of them, those with no alignment (solved as an eigenproblem)
+    int eigen_iterations = 0;      // inverse power iterations used (0 if every component is aligned)
+    // Wall-clock seconds of the stages, for the pipeline's report (not part of the deterministic output).
+    double assemble_seconds = 0.0, factor_seconds = 0.0, solve_seconds = 0.0;
 };
 
-// Throws InputError on malformed graphs (sizes, indices, non-unit normals). Nodes of a connected component
-// with no alignment at all get the smoothest field of that component (the eigenvector of the smallest
-// eigenvalue of its connection Laplacian).
+// Preconditions (checked on entry, InputError naming the field and the offending index otherwise):
+// normal and area have one entry per node; normals unit (within 1e-4; renormalised); areas finite, >= 0;
+// edge_weight has one entry per edge, finite, > 0; edge endpoints are node indices and differ;
+// align_direction and align_weight are both empty or both one per node; weights are >= 0 (or hard), not NaN;
+// a weighted node's direction has a non-zero tangent part (it is projected into the tangent plane).
+// Nodes of a connected component with no alignment at all get the smoothest field of that component (the
+// eigenvector of the smallest eigenvalue of its connection Laplacian). Deterministic (serial solve).
+// Throws SolverError if the factorization fails.
 CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOptions& options = {});
 
 // The rotation, in multiples of pi/2 (0..3), that best matches node a's cross to node b's: the k for which

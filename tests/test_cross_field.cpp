@@ -1,0 +1,509 @@
+// Cross-fields on meshes built in code (faces = nodes, face adjacency = edges) against topology and analytic
+// answers: Poincare-Hopf on a sphere and a torus, the 8 corner singularities of an edge-aligned cube, a
+// torus aligned to its principal directions without singularities; transport and matching identities.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include "rangequad/core/error.h"
+#include "rangequad/field/cross_field.h"
+
+using namespace rangequad;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Mesh {
+    std::vector<Vec3> vertex;
+    std::vector<std::array<int, 3>> face;  // counter-clockwise seen from outside
+};
+
+Mesh icosphere(int subdivisions) {
+    const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+    Mesh m;
+    m.vertex = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    for (auto& v : m.vertex) v.normalize();
+    m.face = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+              {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+              {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+    for (int s = 0; s < subdivisions; ++s) {
+        std::map<std::pair<int, int>, int> midpoint;
+        auto mid = [&](int a, int b) {
+            const auto key = std::minmax(a, b);
+            auto it = midpoint.find(key);
+            if (it != midpoint.end()) return it->second;
+            m.vertex.push_back((m.vertex[a] + m.vertex[b]).normalized());
+            return midpoint[key] = int(m.vertex.size()) - 1;
+        };
+        std::vector<std::array<int, 3>> next;
+        for (const auto& f : m.face) {
+            const int a = mid(f[0], f[1]), b = mid(f[1], f[2]), c = mid(f[2], f[0]);
+            next.push_back({f[0], a, c});
+            next.push_back({f[1], b, a});
+            next.push_back({f[2], c, b});
+            next.push_back({a, b, c});
+        }
+        m.face = next;
+    }
+    return m;
+}
+
+Vec3 torus_point(double R, double r, double theta, double phi) {
+    return Vec3((R + r * std::cos(phi)) * std::cos(theta), (R + r * std::cos(phi)) * std::sin(theta), r * std::sin(phi));
+}
+
+// Parametric grid: theta around the axis (nu steps), phi around the tube (nv steps).
+Mesh torus(double R, double r, int nu, int nv) {
+    Mesh m;
+    for (int i = 0; i < nu; ++i)
+        for (int j = 0; j < nv; ++j) m.vertex.push_back(torus_point(R, r, 2 * kPi * i / nu, 2 * kPi * j / nv));
+    auto id = [&](int i, int j) { return ((i % nu) * nv) + (j % nv); };
+    for (int i = 0; i < nu; ++i)
+        for (int j = 0; j < nv; ++j) {
+            m.face.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+            m.face.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        }
+    return m;
+}
+
+// Cube [-1, 1]^3, each face an n x n grid of split squares (2 n^2 triangles per face).
+Mesh cube(int n) {
+    Mesh m;
+    std::map<std::array<long, 3>, int> index;
+    auto vertex = [&](const Vec3& p) {
+        const std::array<long, 3> key{std::lround(p.x() * 1e6), std::lround(p.y() * 1e6), std::lround(p.z() * 1e6)};
+        auto it = index.find(key);
+        if (it != index.end()) return it->second;
+        m.vertex.push_back(p);
+        return index[key] = int(m.vertex.size()) - 1;
+    };
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side : {-1, 1}) {
+            Vec3 nrm = Vec3::Zero();
+            nrm[axis] = side;
+            Vec3 a = Vec3::Zero(), b = Vec3::Zero();
+            a[(axis + 1) % 3] = 1;
+            b[(axis + 2) % 3] = 1;
+            if (a.cross(b).dot(nrm) < 0) std::swap(a, b);  // (a, b, n) right-handed: CCW from outside
+            auto p = [&](int i, int j) { return vertex(nrm + a * (2.0 * i / n - 1) + b * (2.0 * j / n - 1)); };
+            for (int i = 0; i < n; ++i)
+                for (int j = 0; j < n; ++j) {
+                    m.face.push_back({p(i, j), p(i + 1, j), p(i + 1, j + 1)});
+                    m.face.push_back({p(i, j), p(i + 1, j + 1), p(i, j + 1)});
+                }
+        }
+    return m;
+}
+
+Vec3 face_normal(const Mesh& m, int f) {
+    const auto& t = m.face[f];
+    return (m.vertex[t[1]] - m.vertex[t[0]]).cross(m.vertex[t[2]] - m.vertex[t[0]]).normalized();
+}
+Vec3 face_centroid(const Mesh& m, int f) {
+    const auto& t = m.face[f];
+    return (m.vertex[t[0]] + m.vertex[t[1]] + m.vertex[t[2]]) / 3.0;
+}
+
+FieldGraph mesh_graph(const Mesh& m) {
+    FieldGraph g;
+    std::map<std::pair<int, int>, int> first_face;
+    for (int f = 0; f < int(m.face.size()); ++f) {
+        const auto& t = m.face[f];
+        g.normal.push_back(face_normal(m, f));
+        g.area.push_back(0.5 * (m.vertex[t[1]] - m.vertex[t[0]]).cross(m.vertex[t[2]] - m.vertex[t[0]]).norm());
+        for (int c = 0; c < 3; ++c) {
+            const auto key = std::minmax(t[c], t[(c + 1) % 3]);
+            auto it = first_face.find(key);
+            if (it == first_face.end()) first_face[key] = f;
+            else g.edges.push_back({uint32_t(it->second), uint32_t(f)});
+        }
+    }
+    g.edge_weight.assign(g.edges.size(), 1.0);
+    return g;
+}
+
+// Index of every vertex in quarters: the field's rotation over the vertex's fan, counter-clockwise about the
+// outward normal, plus the angle defect (the transport's holonomy), over pi/2.
+std::vector<int> singularity_quarters(const Mesh& m, const FieldGraph& g, const std::vector<Vec3>& u) {
+    struct Corner { int next_from, next_to, face; };  // face (v, next_from, next_to) in CCW order
+    std::vector<std::vector<Corner>> fan(m.vertex.size());
+    std::vector<double> angle_sum(m.vertex.size(), 0.0);
+    for (int f = 0; f < int(m.face.size()); ++f)
+        for (int c = 0; c < 3; ++c) {
+            const int v = m.face[f][c], x = m.face[f][(c + 1) % 3], y = m.face[f][(c + 2) % 3];
+            fan[v].push_back({x, y, f});
+            const Vec3 ex = (m.vertex[x] - m.vertex[v]).normalized(), ey = (m.vertex[y] - m.vertex[v]).normalized();
+            angle_sum[v] += std::acos(std::clamp(ex.dot(ey), -1.0, 1.0));
+        }
+    std::vector<int> quarters(m.vertex.size(), 0);
+    for (size_t v = 0; v < m.vertex.size(); ++v) {
+        double total = 2 * kPi - angle_sum[v];
+        Corner cur = fan[v][0];
+        for (size_t step = 0; step < fan[v].size(); ++step) {
+            const Corner* next = nullptr;
+            for (const auto& c : fan[v])
+                if (c.next_from == cur.next_to) next = &c;
+            EXPECT_NE(next, nullptr) << "vertex " << v << " is not manifold";
+            if (!next) return quarters;
+            total += cross_rotation_angle(g.normal[cur.face], u[cur.face], g.normal[next->face], u[next->face]);
+            cur = *next;
+        }
+        const double q = total / (0.5 * kPi);
+        EXPECT_NEAR(q, std::round(q), 1e-6) << "vertex " << v;  // the cross closes up around every vertex
+        quarters[v] = int(std::lround(q));
+    }
+    return quarters;
+}
+
+int sum(const std::vector<int>& q) {
+    int s = 0;
+    for (int x : q) s += x;
+    return s;
+}
+int count_nonzero(const std::vector<int>& q) {
+    int c = 0;
+    for (int x : q) c += x != 0;
+    return c;
+}
+
+Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) { return Eigen::AngleAxisd(angle, axis) * v; }
+
+// Smallest angle between two crosses in the same tangent plane, in degrees.
+double cross_difference_deg(const Vec3& n, const Vec3& u, const Vec3& w) {
+    return std::abs(cross_rotation_angle(n, u, n, w)) * 180 / kPi;
+}
+
+}  // namespace
+
+TEST(CrossFieldTransport, MovesNormalsAndTangentsByTheMinimalRotation) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g;
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 a = Vec3(g(rng), g(rng), g(rng)).normalized(), b = Vec3(g(rng), g(rng), g(rng)).normalized();
+        EXPECT_LT((transport(a, a, b) - b).norm(), 1e-12);
+        const Vec3 axis = a.cross(b);
+        EXPECT_LT((transport(axis, a, b) - axis).norm(), 1e-12);  // the hinge stays put
+        Vec3 v = Vec3(g(rng), g(rng), g(rng));
+        v -= a * a.dot(v);
+        const Vec3 t = transport(v, a, b);
+        EXPECT_NEAR(t.norm(), v.norm(), 1e-12);
+        EXPECT_NEAR(t.dot(b), 0.0, 1e-12);
+        // The same rotation as Eigen's minimal quaternion.
+        EXPECT_LT((t - Eigen::Quaterniond::FromTwoVectors(a, b) * v).norm(), 1e-9);
+    }
+    // Opposite normals: still a rotation onto the other plane.
+    const Vec3 n(0, 0, 1), v(0.6, 0.8, 0);
+    const Vec3 t = transport(v, n, -n);
+    EXPECT_NEAR(t.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(t.dot(n), 0.0, 1e-12);
+    EXPECT_LT((transport(n, n, -n) + n).norm(), 1e-12);
+}
+
+TEST(CrossFieldMatching, RecoversQuarterTurnsAndResiduals) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g;
+    std::uniform_real_distribution<double> residual(-0.78, 0.78);  // inside (-pi/4, pi/4)
+    for (int i = 0; i < 200; ++i) {
+        const Vec3 na = Vec3(g(rng), g(rng), g(rng)).normalized();
+        Vec3 nb = (na + 0.8 * Vec3(g(rng), g(rng), g(rng))).normalized();
+        Vec3 ua = Vec3(g(rng), g(rng), g(rng));
+        ua = (ua - na * na.dot(ua)).normalized();
+        const Vec3 t = transport(ua, na, nb);
+        for (int k = 0; k < 4; ++k) {
+            const Vec3 exact = rotate_about(t, nb, k * kPi / 2);
+            EXPECT_EQ(cross_matching(na, ua, nb, exact), k);
+            EXPECT_NEAR(cross_rotation_angle(na, ua, nb, exact), 0.0, 1e-12);
+            const double eps = residual(rng);
+            const Vec3 ub = rotate_about(t, nb, k * kPi / 2 + eps);
+            EXPECT_EQ(cross_matching(na, ua, nb, ub), k);
+            EXPECT_NEAR(cross_rotation_angle(na, ua, nb, ub), eps, 1e-12);
+        }
+    }
+    // Residuals lie in (-pi/4, pi/4]: just past the midpoint, the next quarter turn is the match.
+    const Vec3 n(0, 0, 1), x(1, 0, 0);
+    EXPECT_EQ(cross_matching(n, x, n, rotate_about(x, n, kPi / 4 + 1e-6)), 1);
+    EXPECT_NEAR(cross_rotation_angle(n, x, n, rotate_about(x, n, kPi / 4 + 1e-6)), -kPi / 4 + 1e-6, 1e-12);
+    EXPECT_EQ(cross_matching(n, x, n, rotate_about(x, n, -kPi / 2 - 0.1)), 3);
+}
+
+TEST(CrossFieldSolve, SphereSmoothestFieldObeysPoincareHopf) {
+    const Mesh m = icosphere(3);
+    const FieldGraph g = mesh_graph(m);
+    const CrossFieldResult r = solve_cross_field(g);
+    ASSERT_EQ(r.direction.size(), m.face.size());
+    EXPECT_EQ(r.components, 1);
+    EXPECT_EQ(r.unaligned_components, 1);
+    EXPECT_EQ(r.hard_constraints, 0);
+    EXPECT_GT(r.eigen_iterations, 0);
+    for (size_t f = 0; f < m.face.size(); ++f) {
+        EXPECT_NEAR(r.direction[f].norm(), 1.0, 1e-12);
+        EXPECT_NEAR(r.direction[f].dot(g.normal[f]), 0.0, 1e-12);
+    }
+    const std::vector<int> q = singularity_quarters(m, g, r.direction);
+    EXPECT_EQ(sum(q), 8);  // index 2 = chi(sphere), in quarters
+    // The smoothest field has only +1/4 cones, the cube-like arrangement, and no +-pairs.
+    for (int x : q) EXPECT_TRUE(x == 0 || x == 1) << x;
+    EXPECT_EQ(count_nonzero(q), 8);
+}
+
+TEST(CrossFieldSolve, SmoothestFieldIsSmootherThanAlignedOnes) {
+    // The eigenvector minimises the Rayleigh quotient: any other unit field has more energy.
+    const Mesh m = icosphere(2);
+    FieldGraph g = mesh_graph(m);
+    const double smoothest = solve_cross_field(g).smoothness_energy;
+    g.align_direction.resize(m.face.size());
+    g.align_weight.assign(m.face.size(), 1.0);
+    for (size_t f = 0; f < m.face.size(); ++f) g.align_direction[f] = Vec3(0, 0, 1).cross(g.normal[f]) + Vec3(1e-3, 0, 0);
+    CrossFieldOptions o;
+    o.alignment_strength = 100.0;
+    const double aligned = solve_cross_field(g, o).smoothness_energy;
+    EXPECT_LT(smoothest, aligned);
+    EXPECT_GT(smoothest, 0.0);
+}
+
+TEST(CrossFieldSolve, TorusSmoothestFieldHasIndexSumZero) {
+    const Mesh m = torus(1.0, 0.4, 48, 20);
+    const FieldGraph g = mesh_graph(m);
+    const CrossFieldResult r = solve_cross_field(g);
+    const std::vector<int> q = singularity_quarters(m, g, r.direction);
+    EXPECT_EQ(sum(q), 0);
+}
+
+TEST(CrossFieldSolve, TorusAlignedToPrincipalDirectionsHasNoSingularities) {
+    const double R = 1.0, rr = 0.4;
+    const Mesh m = torus(R, rr, 64, 24);
+    FieldGraph g = mesh_graph(m);
+    // Principal directions of a torus: the parallels (d/dtheta) and the meridians.
+    std::vector<Vec3> truth(m.face.size());
+    g.align_direction.resize(m.face.size());
+    g.align_weight.assign(m.face.size(), 1.0);
+    double mean_area = 0;
+    for (size_t f = 0; f < m.face.size(); ++f) {
+        const Vec3 c = face_centroid(m, int(f));
+        const double theta = std::atan2(c.y(), c.x());
+        Vec3 d(-std::sin(theta), std::cos(theta), 0.0);
+        truth[f] = (d - g.normal[f] * g.normal[f].dot(d)).normalized();
+        // A slightly noisy target, so the test measures the solve rather than copying the input.
+        g.align_direction[f] = rotate_about(truth[f], g.normal[f], 0.05 * std::sin(7.0 * f));
+        mean_area += g.area[f] / m.face.size();
+    }
+    CrossFieldOptions o;
+    o.alignment_strength = 1.0 / mean_area;  // per face: alignment as strong as one edge
+    const CrossFieldResult r = solve_cross_field(g, o);
+    EXPECT_EQ(r.unaligned_components, 0);
+    EXPECT_EQ(r.eigen_iterations, 0);
+    const std::vector<int> q = singularity_quarters(m, g, r.direction);
+    EXPECT_EQ(count_nonzero(q), 0);
+    double worst = 0;
+    for (size_t f = 0; f < m.face.size(); ++f) worst = std::max(worst, cross_difference_deg(g.normal[f], r.direction[f], truth[f]));
+    EXPECT_LT(worst, 2.0);
+}
+
+TEST(CrossFieldSolve, CubeWithHardEdgeAlignmentHasEightCornerCones) {
+    const Mesh m = cube(4);  // 32 triangles per face
+    FieldGraph g = mesh_graph(m);
+    g.align_direction.assign(m.face.size(), Vec3::Zero());
+    g.align_weight.assign(m.face.size(), 0.0);
+    int touching = 0;
+    for (size_t f = 0; f < m.face.size(); ++f)
+        for (int c = 0; c < 3; ++c) {
+            const Vec3& p = m.vertex[m.face[f][c]];
+            int on_side = 0, free_axis = -1;
+            for (int k = 0; k < 3; ++k) {
+                if (std::abs(std::abs(p[k]) - 1.0) < 1e-9) ++on_side;
+                else free_axis = k;
+            }
+            if (on_side < 2 || free_axis < 0) continue;  // not on an edge (corners: the other corner decides)
+            Vec3 d = Vec3::Zero();
+            d[free_axis] = 1.0;
+            g.align_direction[f] = d;
+            g.align_weight[f] = FieldGraph::hard;
+        }
+    for (double w : g.align_weight) touching += w == FieldGraph::hard;
+    const CrossFieldResult r = solve_cross_field(g);
+    EXPECT_EQ(r.hard_constraints, touching);
+    EXPECT_GT(touching, 0);
+    EXPECT_LT(touching, int(m.face.size()));
+    double worst = 0;
+    for (size_t f = 0; f < m.face.size(); ++f) {
+        const Vec3& n = g.normal[f];
+        const int normal_axis = std::abs(n.x()) > 0.5 ? 0 : std::abs(n.y()) > 0.5 ? 1 : 2;
+        Vec3 axis = Vec3::Zero();
+        axis[(normal_axis + 1) % 3] = 1.0;
+        worst = std::max(worst, cross_difference_deg(n, r.direction[f], axis));
+    }
+    EXPECT_LT(worst, 2.0);
+    const std::vector<int> q = singularity_quarters(m, g, r.direction);
+    EXPECT_EQ(count_nonzero(q), 8);
+    for (size_t v = 0; v < m.vertex.size(); ++v) {
+        const bool corner = (m.vertex[v].cwiseAbs() - Vec3::Ones()).norm() < 1e-9;
+        EXPECT_EQ(q[v], corner ? 1 : 0) << "vertex " << v;
+    }
+}
+
+namespace {
+// A flat n x n grid of squares (two nodes each), normal +z, 4-neighbour adjacency.
+FieldGraph flat_grid(int n, const Vec3& normal = Vec3(0, 0, 1)) {
+    FieldGraph g;
+    for (int i = 0; i < n * n * 2; ++i) {
+        g.normal.push_back(normal);
+        g.area.push_back(0.5);
+    }
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            const uint32_t a = uint32_t(2 * (i * n + j));
+            g.edges.push_back({a, a + 1});
+            if (i + 1 < n) g.edges.push_back({a + 1, uint32_t(2 * ((i + 1) * n + j))});
+            if (j + 1 < n) g.edges.push_back({a + 1, uint32_t(2 * (i * n + j + 1))});
+        }
+    g.edge_weight.assign(g.edges.size(), 1.0);
+    return g;
+}
+}  // namespace
+
+TEST(CrossFieldSolve, FlatGridFollowsOneSoftConstraintEverywhere) {
+    FieldGraph g = flat_grid(10, Vec3(1, 2, 3).normalized());
+    const Vec3 n = g.normal[0];
+    g.align_direction.assign(g.normal.size(), Vec3::Zero());
+    g.align_weight.assign(g.normal.size(), 0.0);
+    const Vec3 target = n.cross(Vec3(0.3, -1, 0.2)).normalized();
+    g.align_direction[17] = target;
+    g.align_weight[17] = 1.0;
+    const CrossFieldResult r = solve_cross_field(g);
+    for (const Vec3& u : r.direction) EXPECT_LT(cross_difference_deg(n, u, target), 1e-6);
+    EXPECT_LT(r.smoothness_energy, 1e-20);
+}
+
+TEST(CrossFieldSolve, UnalignedFlatGridIsConstant) {
+    const FieldGraph g = flat_grid(12, Vec3(0, 0, -1));
+    const CrossFieldResult r = solve_cross_field(g);
+    EXPECT_EQ(r.unaligned_components, 1);
+    for (const Vec3& u : r.direction) EXPECT_LT(cross_difference_deg(g.normal[0], u, r.direction[0]), 1e-6);
+}
+
+TEST(CrossFieldSolve, ComponentsAreSolvedIndependently) {
+    const Mesh m = icosphere(2);
+    const FieldGraph sphere = mesh_graph(m);
+    const CrossFieldResult alone = solve_cross_field(sphere);
+    // Sphere (unaligned), then a grid with a soft constraint, then an isolated node with a hard one.
+    FieldGraph g = sphere;
+    const FieldGraph grid = flat_grid(5);
+    const uint32_t offset = uint32_t(g.normal.size());
+    for (size_t i = 0; i < grid.normal.size(); ++i) {
+        g.normal.push_back(grid.normal[i]);
+        g.area.push_back(grid.area[i]);
+    }
+    for (const auto& e : grid.edges) g.edges.push_back({e[0] + offset, e[1] + offset});
+    g.edge_weight.resize(g.edges.size(), 1.0);
+    g.normal.push_back(Vec3(1, 0, 0));
+    g.area.push_back(1.0);
+    g.align_direction.assign(g.normal.size(), Vec3::Zero());
+    g.align_weight.assign(g.normal.size(), 0.0);
+    g.align_direction[offset + 3] = Vec3(1, 1, 0);
+    g.align_weight[offset + 3] = 2.0;
+    g.align_direction.back() = Vec3(0, 1, 1);
+    g.align_weight.back() = FieldGraph::hard;
+    const CrossFieldResult r = solve_cross_field(g);
+    EXPECT_EQ(r.components, 3);
+    EXPECT_EQ(r.unaligned_components, 1);
+    EXPECT_EQ(r.hard_constraints, 1);
+    for (size_t f = 0; f < m.face.size(); ++f) EXPECT_LT((r.direction[f] - alone.direction[f]).norm(), 1e-6) << f;
+    for (size_t i = offset; i < offset + grid.normal.size(); ++i)
+        EXPECT_LT(cross_difference_deg(g.normal[i], r.direction[i], Vec3(1, 1, 0).normalized()), 1e-6);
+    EXPECT_LT(cross_difference_deg(Vec3(1, 0, 0), r.direction.back(), Vec3(0, 1, 1).normalized()), 1e-9);
+}
+
+TEST(CrossFieldSolve, IsDeterministic) {
+    const Mesh m = torus(1.0, 0.3, 40, 16);
+    const FieldGraph g = mesh_graph(m);
+    const CrossFieldResult a = solve_cross_field(g), b = solve_cross_field(g);
+    ASSERT_EQ(a.direction.size(), b.direction.size());
+    for (size_t i = 0; i < a.direction.size(); ++i) EXPECT_EQ(a.direction[i], b.direction[i]);
+    EXPECT_EQ(a.smoothness_energy, b.smoothness_energy);
+}
+
+TEST(CrossFieldSolve, RejectsMalformedGraphsByName) {
+    const FieldGraph good = flat_grid(3);
+    auto expect_error = [](FieldGraph g, const std::string& needle) {
+        try {
+            solve_cross_field(g);
+            ADD_FAILURE() << "no error for " << needle;
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+        }
+    };
+    FieldGraph g = good;
+    g.area.pop_back();
+    expect_error(g, "area has");
+    g = good;
+    g.edge_weight.pop_back();
+    expect_error(g, "edge_weight has");
+    g = good;
+    g.edges[2] = {0, 99};
+    expect_error(g, "edge 2 (0, 99)");
+    g = good;
+    g.edges[1] = {4, 4};
+    expect_error(g, "edge 1 joins node 4 to itself");
+    g = good;
+    g.normal[5] *= 2.0;
+    expect_error(g, "normal 5 is not unit");
+    g = good;
+    g.edge_weight[0] = 0.0;
+    expect_error(g, "edge_weight 0");
+    g = good;
+    g.align_weight.assign(g.normal.size(), 0.0);
+    expect_error(g, "align_direction (0) and align_weight");
+    g.align_direction.assign(g.normal.size(), Vec3(0, 0, 1));
+    g.align_weight[3] = 1.0;
+    expect_error(g, "align_direction 3 has no tangent part");
+    g.align_weight[3] = -1.0;
+    expect_error(g, "align_weight 3");
+    EXPECT_TRUE(solve_cross_field(FieldGraph{}).direction.empty());
+}
+
+// Measurement, not a check: run with --gtest_also_run_disabled_tests --gtest_filter='*Timing*'.
+TEST(CrossFieldTiming, DISABLED_Torus300kNodes) {
+    const int nu = 480, nv = 320;  // 307k faces
+    const Mesh m = torus(1.0, 0.35, nu, nv);
+    FieldGraph g = mesh_graph(m);
+    g.align_direction.assign(m.face.size(), Vec3::Zero());
+    g.align_weight.assign(m.face.size(), 0.0);
+    for (size_t f = 0; f < m.face.size(); f += 97) {  // sparse soft alignment
+        const Vec3 c = face_centroid(m, int(f));
+        g.align_direction[f] = Vec3(-c.y(), c.x(), 0.0);
+        g.align_weight[f] = 1.0;
+    }
+    auto run = [&](const char* what, const FieldGraph& graph) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const CrossFieldResult r = solve_cross_field(graph);
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::printf("%s: %zu nodes, %zu edges (%.1f per node): total %.3f s (assemble %.3f, factor %.3f, solve %.3f)\n",
+                    what, graph.normal.size(), graph.edges.size(), 2.0 * graph.edges.size() / graph.normal.size(), s,
+                    r.assemble_seconds, r.factor_seconds, r.solve_seconds);
+    };
+    run("face adjacency", g);
+    FieldGraph unaligned = g;
+    unaligned.align_direction.clear();
+    unaligned.align_weight.clear();
+    run("face adjacency, unaligned (eigenvector)", unaligned);
+    // Extra random edges to faces up to two grid cells away: ~15 edges per node.
+    std::mt19937 rng(3);
+    std::uniform_int_distribution<int> step(-2, 2);
+    const size_t extra = 6 * m.face.size();
+    for (size_t k = 0; k < extra; ++k) {
+        const int f = int(k % m.face.size());
+        const int cell = f / 2, i = cell / nv, j = cell % nv;
+        const int i2 = (i + step(rng) + nu) % nu, j2 = (j + step(rng) + nv) % nv;
+        const uint32_t other = uint32_t(2 * (i2 * nv + j2) + (rng() & 1));
+        if (other == uint32_t(f)) continue;
+        g.edges.push_back({uint32_t(f), other});
+    }
+    g.edge_weight.assign(g.edges.size(), 1.0);
+    run("with overlap-like edges", g);
+}
