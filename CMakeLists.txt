@@ -25,6 +25,22 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# CHOLMOD (optional): the cross-field's sparse Cholesky. SuiteSparse 5.12 ships no CMake config and no .pc
+# file (see ../shared/BUILD-NOTES.md); without it the field falls back to Eigen's SimplicialLDLT.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(CHOLMOD_LIBRARY cholmod)
+find_library(SUITESPARSE_CONFIG_LIBRARY suitesparseconfig)
+if(CHOLMOD_INCLUDE_DIR AND CHOLMOD_LIBRARY AND SUITESPARSE_CONFIG_LIBRARY)
+  add_library(SuiteSparse::CHOLMOD UNKNOWN IMPORTED)
+  set_target_properties(SuiteSparse::CHOLMOD PROPERTIES IMPORTED_LOCATION "${CHOLMOD_LIBRARY}"
+    INTERFACE_INCLUDE_DIRECTORIES "${CHOLMOD_INCLUDE_DIR}"
+    INTERFACE_LINK_LIBRARIES "${SUITESPARSE_CONFIG_LIBRARY}")
+  set(RANGEQUAD_HAVE_CHOLMOD ON)
+  message(STATUS "rangequad: CHOLMOD found (${CHOLMOD_LIBRARY})")
+else()
+  set(RANGEQUAD_HAVE_CHOLMOD OFF)
+  message(STATUS "rangequad: CHOLMOD not found; the cross-field uses Eigen's SimplicialLDLT")
+endif()
 
 # The library: one folder per pipeline stage under src/, public headers under include/rangequad/.
 file(GLOB_RECURSE RANGEQUAD_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
@@ -35,6 +51,11 @@ target_link_libraries(rangequad_lib
   PUBLIC Eigen3::Eigen TBB::tbb
   PRIVATE OpenVDB::openvdb embree OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json
           ZLIB::ZLIB Threads::Threads)
+if(RANGEQUAD_HAVE_CHOLMOD)
+  # Private: only src/field/cross_field.cpp includes it.
+  target_link_libraries(rangequad_lib PRIVATE SuiteSparse::CHOLMOD)
+  target_compile_definitions(rangequad_lib PRIVATE RANGEQUAD_HAVE_CHOLMOD=1)
+endif()
 target_compile_options(rangequad_lib PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 
 add_executable(rangequad tools/rangequad.cpp)

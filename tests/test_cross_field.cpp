@@ -479,14 +479,20 @@ TEST(CrossFieldTiming, DISABLED_Torus300kNodes) {
         g.align_direction[f] = Vec3(-c.y(), c.x(), 0.0);
         g.align_weight[f] = 1.0;
     }
-    auto run = [&](const char* what, const FieldGraph& graph) {
+    // SimplicialLDLT is measured on the sparse graph only: on the 15-edge one it took over 600 s (see the
+    // branch's report), CHOLMOD is the default where available.
+    auto run = [&](const char* what, const FieldGraph& graph, CrossFieldSolver solver = CrossFieldSolver::Automatic) {
+        CrossFieldOptions o;
+        o.solver = solver;
         const auto t0 = std::chrono::steady_clock::now();
-        const CrossFieldResult r = solve_cross_field(graph);
+        const CrossFieldResult r = solve_cross_field(graph, o);
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         std::printf("%s: %zu nodes, %zu edges (%.1f per node): total %.3f s (assemble %.3f, factor %.3f, solve %.3f)\n",
                     what, graph.normal.size(), graph.edges.size(), 2.0 * graph.edges.size() / graph.normal.size(), s,
                     r.assemble_seconds, r.factor_seconds, r.solve_seconds);
+        std::fflush(stdout);
     };
+    run("face adjacency, SimplicialLDLT", g, CrossFieldSolver::SimplicialLdlt);
     run("face adjacency", g);
     FieldGraph unaligned = g;
     unaligned.align_direction.clear();

@@ -18,6 +18,9 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <tbb/parallel_for.h>
+#ifdef RANGEQUAD_HAVE_CHOLMOD
+#include <Eigen/CholmodSupport>
+#endif
 
 #include "field_internal.h"
 #include "rangequad/core/error.h"
@@ -109,6 +112,41 @@ Complex fourth_power(const field_detail::TangentFrame& f, const Vec3& d) {
     const Complex sq = unit * unit;
     return sq * sq;
 }
+
+// One factorization, many solves, behind the backend the options ask for. Both read the lower triangle.
+class HermitianSolver {
+public:
+    explicit HermitianSolver(CrossFieldSolver kind) {
+#ifdef RANGEQUAD_HAVE_CHOLMOD
+        use_cholmod_ = kind != CrossFieldSolver::SimplicialLdlt;
+#else
+        if (kind == CrossFieldSolver::Cholmod) fail("solver Cholmod requested, but this build has no CHOLMOD");
+#endif
+    }
+    bool compute(const SparseMatrix& A) {
+#ifdef RANGEQUAD_HAVE_CHOLMOD
+        if (use_cholmod_) {
+            cholmod_.compute(A);
+            return cholmod_.info() == Eigen::Success;
+        }
+#endif
+        ldlt_.compute(A);
+        return ldlt_.info() == Eigen::Success;
+    }
+    ComplexVector solve(const ComplexVector& b) {
+#ifdef RANGEQUAD_HAVE_CHOLMOD
+        if (use_cholmod_) return cholmod_.solve(b);
+#endif
+        return ldlt_.solve(b);
+    }
+
+private:
+    Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+#ifdef RANGEQUAD_HAVE_CHOLMOD
+    Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod_;
+    bool use_cholmod_ = false;
+#endif
+};
 
 }  // namespace
 
@@ -213,10 +251,9 @@ CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOpti
     result.assemble_seconds = seconds_since(t_assemble);
 
     const auto t_factor = Clock::now();
-    Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> solver;
+    HermitianSolver solver(options.solver);
     if (k > 0) {
-        solver.compute(A);
-        if (solver.info() != Eigen::Success)
+        if (!solver.compute(A))
             throw SolverError("solve_cross_field: the factorization of the " + std::to_string(k) + " x " +
                               std::to_string(k) + " smoothness system failed");
     }

@@ -26,7 +26,14 @@ struct FieldGraph {
     static constexpr double hard = std::numeric_limits<double>::infinity();
 };
 
+enum class CrossFieldSolver {
+    Automatic,       // CHOLMOD's supernodal Cholesky where the build has it, else SimplicialLdlt
+    SimplicialLdlt,  // Eigen's SimplicialLDLT with AMD ordering (always available)
+    Cholmod,         // CHOLMOD supernodal LLT (its own AMD / METIS ordering); InputError if not built in
+};
+
 struct CrossFieldOptions {
+    CrossFieldSolver solver = CrossFieldSolver::Automatic;
     // Overall scale of the soft alignment terms against smoothness (lambda: the term of node i is
     // lambda * area_i * align_weight_i * |z_i - a_i|^2). >= 0.
     double alignment_strength = 1.0;
