@@ -15,7 +15,11 @@
 #include <tbb/global_control.h>
 
 #include "rangequad/acquire/acquire.h"
+#include "rangequad/atlas/atlas.h"
+#include "rangequad/core/atomic_file.h"
 #include "rangequad/core/error.h"
+#include "rangequad/field/atlas_field.h"
+#include "rangequad/field/field_io.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/scene/load_scene.h"
@@ -24,11 +28,9 @@ using namespace rangequad;
 
 namespace {
 
-struct RenderArgs {
+// Where the range images come from: a scene rendered with these settings, or range images read from files.
+struct InputArgs {
     std::string input;
-    std::string output;
-    std::string points;
-    std::string preview;
     std::optional<int> views;
     std::optional<int> resolution;
     std::optional<double> margin;
@@ -40,6 +42,24 @@ struct RenderArgs {
     bool openscad_facets = false;
     std::optional<double> merge_tolerance;
     bool quiet = false;
+};
+
+struct RenderArgs {
+    InputArgs in;
+    std::string output;
+    std::string points;
+    std::string preview;
+};
+
+struct FieldArgs {
+    InputArgs in;
+    std::string output;
+    std::string stats;
+    bool verbose = false;
+    double max_view_angle = 60.0;
+    double epsilon_d = 1.0;
+    double epsilon_n = 30.0;
+    std::string field_file;
 };
 
 struct PreviewArgs {
@@ -63,62 +83,165 @@ void print_summary(const RangeImageSet& set) {
                 set.range_image_count(), set.sample_count(), pixels ? 100.0 * double(covered) / double(pixels) : 0.0);
 }
 
+void add_input_options(CLI::App* cmd, InputArgs& a) {
+    cmd->add_option("input", a.input,
+                    "Scene .json, OpenSCAD .csg/.scad, .vdb grid, mesh (.obj .ply .stl .off), or range images (.exr .pfm, list, folder); "
+                    "omitted: the built-in default scene");
+    cmd->add_option("--views", a.views, "Number of orthographic views (26: cube directions)")->check(CLI::Range(1, 10000));
+    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200)")
+        ->check(CLI::Range(2, 16384));
+    cmd->add_option("--margin", a.margin, "Border around the bounds, relative to the longest side (default 0.05)")
+        ->check(CLI::Range(0.0, 10.0));
+    cmd->add_option("--max-hits", a.max_hits, "Keep at most this many hits per pixel (0: all)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--grid", a.grid, ".vdb input: the grid's name (default: the first float grid)");
+    cmd->add_option("--iso", a.iso, ".vdb input: iso value of a scalar (non level set) grid");
+    cmd->add_option("--inside", a.inside, ".vdb input: which side of the iso value is inside")
+        ->check(CLI::IsMember({"auto", "below", "above"}));
+    cmd->add_flag("--openscad-facets", a.openscad_facets,
+                  ".csg/.scad input: OpenSCAD's polygons from $fn/$fa/$fs instead of the smooth surfaces");
+    cmd->add_flag("--trust-winding", a.trust_winding,
+                  "Mesh input: orient hits by the faces' winding instead of by entering/leaving parity");
+    cmd->add_option("--merge-tolerance", a.merge_tolerance,
+                    "Mesh input: hits closer than this (relative to the bounding-box diagonal) along a ray are one")
+        ->check(CLI::Range(0.0, 0.01));
+    cmd->add_flag("-q,--quiet", a.quiet, "Print nothing but errors");
+}
+
+// Renders the input scene, or reads the input range images.
+RangeImageSet obtain_range_images(const InputArgs& a) {
+    if (!a.input.empty() && is_range_image_path(a.input)) {
+        RangeImageSet set = read_range_images(a.input);
+        if (!a.quiet) std::printf("read %s\n", a.input.c_str());
+        return set;
+    }
+    SceneLoadOptions lo;
+    lo.vdb.grid_name = a.grid;
+    lo.vdb.iso = a.iso;
+    lo.vdb.inside = a.inside == "below" ? InsideSide::Below : a.inside == "above" ? InsideSide::Above : InsideSide::Auto;
+    lo.mesh.trust_winding = a.trust_winding;
+    lo.openscad.facets = a.openscad_facets;
+    if (a.merge_tolerance) lo.mesh.merge_tolerance = *a.merge_tolerance;
+    LoadedScene scene = load_scene(a.input, lo);
+    AcquisitionOptions ao;
+    if (scene.acquisition.views) ao.views = *scene.acquisition.views;
+    if (scene.acquisition.resolution) ao.resolution = *scene.acquisition.resolution;
+    if (scene.acquisition.margin) ao.margin = *scene.acquisition.margin;
+    if (a.views) ao.views = *a.views;
+    if (a.resolution) ao.resolution = *a.resolution;
+    if (a.margin) ao.margin = *a.margin;
+    ao.max_hits_per_pixel = a.max_hits;
+    if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
+    if (!a.quiet && isatty(fileno(stderr))) {
+        ao.progress = [](int done, int all) {
+            std::fprintf(stderr, "\rrendering views %d/%d", done, all);
+            if (done == all) std::fprintf(stderr, "\n");
+        };
+    }
+    AcquisitionReport rep;
+    RangeImageSet set = acquire_range_images(*scene.source, ao, &rep);
+    if (!a.quiet) {
+        std::printf("%d views at %d px across, pixel spacing %.6g: %zu rays, %zu hits in %.2f s (%.2f M hits/s)\n",
+                    ao.views, ao.resolution, rep.pixel_spacing, rep.rays, rep.hits, rep.seconds,
+                    rep.seconds > 0 ? double(rep.hits) / rep.seconds * 1e-6 : 0.0);
+        if (rep.unpaired_rays)
+            std::printf("warning: %zu rays had hits that do not pair up into enter/leave (open or broken surface)\n",
+                        rep.unpaired_rays);
+        if (rep.dropped_hits) std::printf("note: %zu hits beyond --max-hits were dropped\n", rep.dropped_hits);
+    }
+    return set;
+}
+
 int run_render(const RenderArgs& a) {
     require_output_folder(a.output);
     if (!a.points.empty()) require_output_folder(a.points);
     if (!a.preview.empty()) require_output_folder(a.preview);
-    RangeImageSet set;
     const auto start = std::chrono::steady_clock::now();
-    if (!a.input.empty() && is_range_image_path(a.input)) {
-        // Range images made elsewhere: read, normalise into our layout.
-        set = read_range_images(a.input);
-        if (!a.quiet) std::printf("read %s\n", a.input.c_str());
-    } else {
-        SceneLoadOptions lo;
-        lo.vdb.grid_name = a.grid;
-        lo.vdb.iso = a.iso;
-        lo.vdb.inside = a.inside == "below" ? InsideSide::Below : a.inside == "above" ? InsideSide::Above : InsideSide::Auto;
-        lo.mesh.trust_winding = a.trust_winding;
-        lo.openscad.facets = a.openscad_facets;
-        if (a.merge_tolerance) lo.mesh.merge_tolerance = *a.merge_tolerance;
-        LoadedScene scene = load_scene(a.input, lo);
-        AcquisitionOptions ao;
-        if (scene.acquisition.views) ao.views = *scene.acquisition.views;
-        if (scene.acquisition.resolution) ao.resolution = *scene.acquisition.resolution;
-        if (scene.acquisition.margin) ao.margin = *scene.acquisition.margin;
-        if (a.views) ao.views = *a.views;
-        if (a.resolution) ao.resolution = *a.resolution;
-        if (a.margin) ao.margin = *a.margin;
-        ao.max_hits_per_pixel = a.max_hits;
-        if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
-        if (!a.quiet && isatty(fileno(stderr))) {
-            ao.progress = [](int done, int all) {
-                std::fprintf(stderr, "\rrendering views %d/%d", done, all);
-                if (done == all) std::fprintf(stderr, "\n");
-            };
-        }
-        AcquisitionReport rep;
-        set = acquire_range_images(*scene.source, ao, &rep);
-        if (!a.quiet) {
-            std::printf("%d views at %d px across, pixel spacing %.6g: %zu rays, %zu hits in %.2f s (%.2f M hits/s)\n",
-                        ao.views, ao.resolution, rep.pixel_spacing, rep.rays, rep.hits, rep.seconds,
-                        rep.seconds > 0 ? double(rep.hits) / rep.seconds * 1e-6 : 0.0);
-            if (rep.unpaired_rays)
-                std::printf("warning: %zu rays had hits that do not pair up into enter/leave (open or broken surface)\n",
-                            rep.unpaired_rays);
-            if (rep.dropped_hits) std::printf("note: %zu hits beyond --max-hits were dropped\n", rep.dropped_hits);
-        }
-    }
+    const RangeImageSet set = obtain_range_images(a.in);
     write_range_images_exr(set, a.output);
     if (!a.points.empty()) write_points_ply(set, a.points);
     if (!a.preview.empty()) write_preview_png(set, a.preview);
-    if (!a.quiet) {
+    if (!a.in.quiet) {
         print_summary(set);
         std::printf("wrote %s", a.output.c_str());
         if (!a.points.empty()) std::printf(", %s", a.points.c_str());
         if (!a.preview.empty()) std::printf(", %s", a.preview.c_str());
         std::printf(" (%.2f s in all)\n",
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    return 0;
+}
+
+int run_field(const FieldArgs& a) {
+    if (!a.output.empty()) require_output_folder(a.output);
+    if (!a.stats.empty()) require_output_folder(a.stats);
+    const auto start = std::chrono::steady_clock::now();
+    const RangeImageSet set = obtain_range_images(a.in);
+    const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    AtlasOptions ao;
+    ao.max_view_angle_deg = a.max_view_angle;
+    ao.epsilon_d = a.epsilon_d;
+    ao.epsilon_n_deg = a.epsilon_n;
+    const Atlas atlas = build_atlas(set, ao);
+    AtlasFieldOptions fo;
+    if (!a.field_file.empty()) {
+        std::vector<Vec3f> given = read_field_file(a.field_file, atlas.triangle_count());
+        fo.given_directions = std::move(given);
+    }
+    const AtlasField field = compute_atlas_field(atlas, set, fo);
+    const AtlasStats& st = atlas.stats;
+    if (!a.in.quiet) {
+        std::printf("atlas: %zu range images, %zu triangles, %zu overlap pairs (%zu by closure)\n", atlas.images.size(),
+                    atlas.triangle_count(), st.overlap_pairs, st.closure_pairs);
+        std::printf("field: %d hard constraints, %zu triangles removed for %zu rotation cycle violations, %zu components\n",
+                    field.hard_constraints, field.removed_count, field.violated_cycles, field.components);
+        int plus = 0, minus = 0, other = 0;
+        for (const auto& s : field.singularities)
+            (s.index_quarters == 1 ? plus : s.index_quarters == -1 ? minus : other)++;
+        std::printf("singularities: %zu (%d of +1/4, %d of -1/4, %d other), index sum %g (Euler characteristic if closed)\n",
+                    field.singularities.size(), plus, minus, other, field.singularity_index_sum_quarters / 4.0);
+    }
+    if (a.verbose)
+        std::printf("seconds: acquisition %.3f, triangulation %.3f, overlaps %.3f, weights %.3f, features %.3f, solve "
+                    "%.3f, topology %.3f\n",
+                    seconds_acquire, st.seconds_triangulation, st.seconds_overlaps, st.seconds_weights,
+                    field.seconds_features, field.seconds_solve, field.seconds_topology);
+    if (!a.output.empty()) {
+        write_field_ply(atlas, field, a.output);
+        if (!a.in.quiet) std::printf("wrote %s\n", a.output.c_str());
+    }
+    if (!a.stats.empty()) {
+        nlohmann::json j;
+        j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
+        nlohmann::json images = nlohmann::json::array();
+        for (const auto& img : atlas.images)
+            images.push_back({{"view", img.view}, {"layer", img.layer}, {"triangles", img.triangle_count}});
+        j["images"] = images;
+        j["triangles"] = atlas.triangle_count();
+        j["overlap_pairs"] = st.overlap_pairs;
+        j["closure_pairs"] = st.closure_pairs;
+        j["triangles_removed_for_cycle_violations"] = field.removed_count;
+        j["violated_cycles"] = field.violated_cycles;
+        j["components"] = field.components;
+        j["hard_constraints"] = field.hard_constraints;
+        nlohmann::json sing = nlohmann::json::array();
+        for (const auto& s : field.singularities)
+            sing.push_back({{"position", {s.position.x(), s.position.y(), s.position.z()}},
+                            {"index", s.index_quarters / 4.0},
+                            {"images", s.images}});
+        j["singularities"] = sing;
+        j["singularity_index_sum"] = field.singularity_index_sum_quarters / 4.0;
+        j["seconds"] = {{"acquisition", seconds_acquire},     {"triangulation", st.seconds_triangulation},
+                        {"overlaps", st.seconds_overlaps},     {"weights", st.seconds_weights},
+                        {"features", field.seconds_features},  {"solve", field.seconds_solve},
+                        {"topology", field.seconds_topology}};
+        const std::string text = j.dump(2) + "\n";
+        write_file_atomically(a.stats, [&](const std::string& temp) {
+            std::FILE* f = std::fopen(temp.c_str(), "wb");
+            if (!f) throw IoError(a.stats + ": cannot open for writing");
+            const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+            if (std::fclose(f) != 0 || !ok) throw IoError(a.stats + ": write failed");
+        });
+        if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
     }
     return 0;
 }
@@ -193,30 +316,26 @@ int main(int argc, char** argv) {
     RenderArgs ra;
     CLI::App* render = app.add_subcommand(
         "render", "Render a scene into range images: every hit along every ray, written as one OpenEXR file");
-    render->add_option("input", ra.input,
-                       "Scene .json, .vdb grid, mesh (.obj .ply .stl .off), or range images (.exr .pfm, list, folder) "
-                       "to convert; omitted: the built-in default scene");
+    add_input_options(render, ra.in);
     render->add_option("-o,--output", ra.output, "Output range image set (.exr)")->required();
-    render->add_option("--views", ra.views, "Number of orthographic views (26: cube directions)")->check(CLI::Range(1, 10000));
-    render->add_option("--resolution", ra.resolution, "Pixels across the longest side of the bounds (default 200)")
-        ->check(CLI::Range(2, 16384));
-    render->add_option("--margin", ra.margin, "Border around the bounds, relative to the longest side (default 0.05)")
-        ->check(CLI::Range(0.0, 10.0));
-    render->add_option("--max-hits", ra.max_hits, "Keep at most this many hits per pixel (0: all)")->check(CLI::NonNegativeNumber);
     render->add_option("--points", ra.points, "Also write every hit as a PLY point cloud with normals");
     render->add_option("--preview", ra.preview, "Also write a PNG contact sheet");
-    render->add_option("--grid", ra.grid, ".vdb input: the grid's name (default: the first float grid)");
-    render->add_option("--iso", ra.iso, ".vdb input: iso value of a scalar (non level set) grid");
-    render->add_option("--inside", ra.inside, ".vdb input: which side of the iso value is inside")
-        ->check(CLI::IsMember({"auto", "below", "above"}));
-    render->add_flag("--openscad-facets", ra.openscad_facets,
-                     ".csg/.scad input: OpenSCAD's polygons from $fn/$fa/$fs instead of the smooth surfaces");
-    render->add_flag("--trust-winding", ra.trust_winding,
-                     "Mesh input: orient hits by the faces' winding instead of by entering/leaving parity");
-    render->add_option("--merge-tolerance", ra.merge_tolerance,
-                       "Mesh input: hits closer than this (relative to the bounding-box diagonal) along a ray are one")
-        ->check(CLI::Range(0.0, 0.01));
-    render->add_flag("-q,--quiet", ra.quiet, "Print nothing but errors");
+
+    FieldArgs fa;
+    CLI::App* field = app.add_subcommand(
+        "field", "Range images, atlas (triangulation, overlaps) and cross-field with its singularities");
+    add_input_options(field, fa.in);
+    field->add_option("-o,--output", fa.output, "Write the field as a PLY of line segments and singular points");
+    field->add_option("--stats", fa.stats, "Write statistics and singularities as JSON");
+    field->add_flag("-v,--verbose", fa.verbose, "Print timings per stage");
+    field->add_option("--max-view-angle", fa.max_view_angle,
+                      "Keep triangles facing their camera within this angle (degrees, default 60)")
+        ->check(CLI::Range(1.0, 90.0));
+    field->add_option("--epsilon-d", fa.epsilon_d, "Overlap plane distance threshold, in pixel spacings (default 1)")
+        ->check(CLI::Range(0.0, 100.0));
+    field->add_option("--epsilon-n", fa.epsilon_n, "Overlap normal threshold, degrees (default 30)")
+        ->check(CLI::Range(0.0, 180.0));
+    field->add_option("--field-file", fa.field_file, "Use this per-triangle field (lines \"dx dy dz\") instead of solving");
 
     std::string info_input;
     bool info_json = false;
@@ -249,6 +368,7 @@ int main(int argc, char** argv) {
     if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
     try {
         if (*render) return run_render(ra);
+        if (*field) return run_field(fa);
         if (*info) return run_info(info_input, info_json);
         if (*preview) return run_preview(pa);
     } catch (const InputError& e) {

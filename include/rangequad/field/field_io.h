@@ -1,0 +1,17 @@
+#pragma once
+// Writing a cross-field for a look in any viewer.
+#include <string>
+
+#include "rangequad/atlas/atlas.h"
+#include "rangequad/field/atlas_field.h"
+
+namespace rangequad {
+
+// A PLY with, per kept triangle (every `stride`-th, to keep files small), the cross as two short line
+// segments through its centroid (edges, grey), and every surface singularity as a coloured point (red: index
+// +1/4, blue: -1/4, yellow: other). Segment length: `length` (scene units; 0 = 0.8 pixel footprints).
+// Atomic. Throws IoError.
+void write_field_ply(const Atlas& atlas, const AtlasField& field, const std::string& path, int stride = 1,
+                     double length = 0.0);
+
+}  // namespace rangequad

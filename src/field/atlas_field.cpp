@@ -1,0 +1,417 @@
+// The cross-field on the atlas and its topology: spanning tree, relabelling, rotations, cycle violations,
+// singularities (paper Sec. 6.1 and 7).
+#include "rangequad/field/atlas_field.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include <tbb/parallel_for.h>
+
+#include "rangequad/core/error.h"
+
+namespace rangequad {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+class UnionFind {
+public:
+    explicit UnionFind(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), uint32_t(0)); }
+    uint32_t find(uint32_t x) {
+        while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+        return x;
+    }
+    bool unite(uint32_t a, uint32_t b) {
+        a = find(a), b = find(b);
+        if (a == b) return false;
+        if (a < b) std::swap(a, b);
+        parent_[a] = b;  // the smaller id is the root: deterministic
+        return true;
+    }
+
+private:
+    std::vector<uint32_t> parent_;
+};
+
+// A quarter turn of u about n.
+Vec3 quarter_turn(const Vec3& n, const Vec3& u, int k) {
+    Vec3 v = u;
+    for (int i = 0; i < ((k % 4) + 4) % 4; ++i) v = n.cross(v);
+    return v;
+}
+
+Vec3 project_to_plane(const Vec3& v, const Vec3& n) { return v - v.dot(n) * n; }
+
+// The corner samples of a triangle (index into its view's sample arrays), -1 if missing.
+std::array<int64_t, 3> corner_samples(const Atlas& atlas, const RangeImageSet& set, uint32_t t) {
+    const AtlasImage& img = atlas.images[atlas.triangle_image[t]];
+    const RangeView& view = set.views[size_t(img.view)];
+    std::array<int64_t, 3> s{};
+    for (int c = 0; c < 3; ++c) {
+        const auto px = atlas.corner_pixel(t, c);
+        s[size_t(c)] = view.sample_index(px[0], px[1], img.layer);
+    }
+    return s;
+}
+
+// Builds the smoothness graph and the alignment terms.
+FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const SurfaceFeatures& features,
+                            const AtlasFieldOptions& options, std::vector<FieldEdge>& edges) {
+    const size_t n = atlas.triangle_count();
+    FieldGraph g;
+    g.normal.resize(n);
+    g.area.resize(n);
+    g.align_direction.assign(n, Vec3::Zero());
+    g.align_weight.assign(n, 0.0);
+    for (size_t t = 0; t < n; ++t) {
+        g.normal[t] = atlas.triangle_normal[t].cast<double>().normalized();
+        g.area[t] = double(atlas.energy_weight.empty() ? atlas.triangle_area[t] : atlas.energy_weight[t]);
+    }
+    // Edges: same-image adjacencies, then overlaps, each unordered pair once (a < b).
+    edges.clear();
+    for (uint32_t t = 0; t < n; ++t) {
+        for (int64_t nb : atlas.edge_neighbors(t))
+            if (nb > int64_t(t)) edges.push_back({t, uint32_t(nb), true, false, 0});
+        for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k)
+            if (atlas.overlaps[k].other > t) edges.push_back({t, atlas.overlaps[k].other, false, false, 0});
+    }
+    std::sort(edges.begin(), edges.end(), [](const FieldEdge& x, const FieldEdge& y) {
+        return x.a != y.a ? x.a < y.a : x.b < y.b;
+    });
+    auto ratio = [&](uint32_t a, uint32_t b) {
+        const auto first = atlas.overlaps.begin() + atlas.overlap_offset[a];
+        const auto last = atlas.overlaps.begin() + atlas.overlap_offset[a + 1];
+        auto it = std::lower_bound(first, last, b, [](const Overlap& o, uint32_t x) { return o.other < x; });
+        return it != last && it->other == b ? double(it->area_ratio) : 0.0;
+    };
+    for (const FieldEdge& e : edges) {
+        g.edges.push_back({e.a, e.b});
+        g.edge_weight.push_back(e.same_image ? 1.0
+                                             : options.overlap_edge_weight *
+                                                   std::max(0.5 * (ratio(e.a, e.b) + ratio(e.b, e.a)), 1e-3));
+    }
+    // Alignment from the corner samples: a crease anywhere on the triangle fixes the field to it; otherwise
+    // the most anisotropic corner's principal direction pulls softly.
+    if (!features.crease_direction.empty()) {
+        for (uint32_t t = 0; t < n; ++t) {
+            const AtlasImage& img = atlas.images[atlas.triangle_image[t]];
+            const auto s = corner_samples(atlas, set, t);
+            const size_t v = size_t(img.view);
+            Vec3 crease = Vec3::Zero();
+            Vec3 principal = Vec3::Zero();
+            double best_aniso = 0.0, mean_aniso = 0.0;
+            for (int64_t si : s) {
+                if (si < 0) continue;
+                const Vec3 c = features.crease_direction[v][size_t(si)].cast<double>();
+                if (crease.squaredNorm() == 0.0 && c.squaredNorm() > 0.5) crease = c;
+                const double a = features.anisotropy[v][size_t(si)];
+                mean_aniso += a / 3.0;
+                if (a > best_aniso) best_aniso = a, principal = features.principal_direction[v][size_t(si)].cast<double>();
+            }
+            const Vec3& nt = g.normal[t];
+            if (options.crease_constraints && crease.squaredNorm() > 0.0) {
+                const Vec3 d = project_to_plane(crease, nt);
+                if (d.norm() > 0.3) {
+                    g.align_direction[t] = d.normalized();
+                    g.align_weight[t] = FieldGraph::hard;
+                    continue;
+                }
+            }
+            if (options.curvature_alignment > 0.0 && mean_aniso > 0.0 && principal.squaredNorm() > 0.0) {
+                const Vec3 d = project_to_plane(principal, nt);
+                if (d.norm() > 0.3) {
+                    g.align_direction[t] = d.normalized();
+                    g.align_weight[t] = options.curvature_alignment * mean_aniso;
+                }
+            }
+        }
+    }
+    return g;
+}
+
+// Kruskal over the edges not touching removed triangles: same-image edges first (so that the tree restricted
+// to each connected part of each image is a spanning tree of it), then overlaps by decreasing weight.
+void mark_spanning_tree(std::vector<FieldEdge>& edges, const std::vector<double>& weight,
+                        const std::vector<uint8_t>& removed, size_t node_count, size_t& components) {
+    std::vector<uint32_t> order(edges.size());
+    std::iota(order.begin(), order.end(), uint32_t(0));
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
+        if (edges[x].same_image != edges[y].same_image) return edges[x].same_image;
+        return weight[x] > weight[y];
+    });
+    UnionFind uf(node_count);
+    size_t merges = 0;
+    for (uint32_t i : order) {
+        FieldEdge& e = edges[i];
+        e.tree = false;
+        if (removed[e.a] || removed[e.b]) continue;
+        if (uf.unite(e.a, e.b)) e.tree = true, ++merges;
+    }
+    size_t alive = 0;
+    for (size_t t = 0; t < node_count; ++t) alive += !removed[t];
+    components = alive - merges;
+}
+
+// Relabels the field so that the matching across every tree edge is zero (breadth first from the smallest
+// node of each tree), then sets the rotation of every edge.
+void relabel_and_match(const std::vector<Vec3>& normal, std::vector<Vec3>& u, std::vector<FieldEdge>& edges,
+                       const std::vector<uint8_t>& removed) {
+    const size_t n = normal.size();
+    std::vector<std::vector<uint32_t>> tree_adj(n);
+    for (const FieldEdge& e : edges)
+        if (e.tree) tree_adj[e.a].push_back(e.b), tree_adj[e.b].push_back(e.a);
+    std::vector<uint8_t> seen(n, 0);
+    std::vector<uint32_t> queue;
+    for (uint32_t root = 0; root < n; ++root) {
+        if (seen[root] || removed[root]) continue;
+        seen[root] = 1;
+        queue.assign(1, root);
+        for (size_t qi = 0; qi < queue.size(); ++qi) {
+            const uint32_t p = queue[qi];
+            for (uint32_t c : tree_adj[p]) {
+                if (seen[c]) continue;
+                seen[c] = 1;
+                const int k = cross_matching(normal[p], u[p], normal[c], u[c]);
+                u[c] = quarter_turn(normal[c], u[c], 4 - k);
+                queue.push_back(c);
+            }
+        }
+    }
+    tbb::parallel_for(size_t(0), edges.size(), [&](size_t i) {
+        FieldEdge& e = edges[i];
+        e.rotation = uint8_t(cross_matching(normal[e.a], u[e.a], normal[e.b], u[e.b]));
+    });
+}
+
+// 3-cycles of the graph violating r_ab + r_bc + r_ca = 0 (mod 4).
+std::vector<std::array<uint32_t, 3>> violated_cycles(const std::vector<FieldEdge>& edges, size_t n,
+                                                      const std::vector<uint8_t>& removed) {
+    // Forward adjacency (to larger ids) with the edge's rotation, sorted.
+    std::vector<uint32_t> offset(n + 1, 0);
+    for (const FieldEdge& e : edges)
+        if (!removed[e.a] && !removed[e.b]) ++offset[e.a + 1];
+    for (size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
+    std::vector<std::pair<uint32_t, uint8_t>> fwd(offset[n]);
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (const FieldEdge& e : edges)
+        if (!removed[e.a] && !removed[e.b]) fwd[fill[e.a]++] = {e.b, e.rotation};  // edges are sorted by (a, b)
+    std::vector<std::vector<std::array<uint32_t, 3>>> found(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t a) {
+        for (uint32_t i = offset[a]; i < offset[a + 1]; ++i) {
+            const uint32_t b = fwd[i].first;
+            const int r_ab = fwd[i].second;
+            // c > b adjacent to both a and b: merge the two sorted lists.
+            uint32_t p = i + 1, q = offset[b];
+            while (p < offset[a + 1] && q < offset[b + 1]) {
+                if (fwd[p].first < fwd[q].first) ++p;
+                else if (fwd[p].first > fwd[q].first) ++q;
+                else {
+                    const int r_ac = fwd[p].second, r_bc = fwd[q].second;
+                    if (((r_ab + r_bc - r_ac) % 4 + 4) % 4 != 0) found[a].push_back({uint32_t(a), b, fwd[p].first});
+                    ++p, ++q;
+                }
+            }
+        }
+    });
+    std::vector<std::array<uint32_t, 3>> out;
+    for (auto& f : found) out.insert(out.end(), f.begin(), f.end());
+    return out;
+}
+
+// The six triangles around vertex (u, r) of an image, counter-clockwise about the outward normal; -1 where
+// one is missing. With the split of atlas.h the fan, clockwise on screen (x right, y down, seen from the
+// camera, i.e. from outside), is cell(u,r)h0, cell(u-1,r)h1, cell(u-1,r)h0, cell(u-1,r-1)h1, cell(u,r-1)h0,
+// cell(u,r-1)h1; counter-clockwise is the reverse.
+std::array<int64_t, 6> vertex_fan(const Atlas& atlas, uint32_t image, int u, int r) {
+    const std::array<int64_t, 6> cw = {atlas.triangle_at(image, u, r, 0),         atlas.triangle_at(image, u - 1, r, 1),
+                                       atlas.triangle_at(image, u - 1, r, 0),     atlas.triangle_at(image, u - 1, r - 1, 1),
+                                       atlas.triangle_at(image, u, r - 1, 0),     atlas.triangle_at(image, u, r - 1, 1)};
+    return {cw[0], cw[5], cw[4], cw[3], cw[2], cw[1]};
+}
+
+double corner_angle(const Vec3& p, const Vec3& a, const Vec3& b) {
+    const Vec3 x = a - p, y = b - p;
+    return std::atan2(x.cross(y).norm(), x.dot(y));
+}
+
+std::vector<ImageSingularity> find_image_singularities(const Atlas& atlas, const std::vector<Vec3>& normal,
+                                                       const std::vector<Vec3>& u, const std::vector<uint8_t>& removed) {
+    std::vector<std::vector<ImageSingularity>> per_image(atlas.images.size());
+    tbb::parallel_for(size_t(0), atlas.images.size(), [&](size_t i) {
+        const AtlasImage& img = atlas.images[i];
+        for (int r = img.cell_v0 + 1; r < img.cell_v0 + img.cells_h; ++r)
+            for (int uu = img.cell_u0 + 1; uu < img.cell_u0 + img.cells_w; ++uu) {
+                const auto fan = vertex_fan(atlas, uint32_t(i), uu, r);
+                bool full = true;
+                for (int64_t t : fan) full = full && t >= 0 && !removed[size_t(t)];
+                if (!full) continue;
+                double turn = 0.0;
+                for (int k = 0; k < 6; ++k) {
+                    const size_t a = size_t(fan[size_t(k)]), b = size_t(fan[size_t((k + 1) % 6)]);
+                    turn += cross_rotation_angle(normal[a], u[a], normal[b], u[b]);
+                }
+                // Angle defect at the vertex: the holonomy of parallel transport around it.
+                const Vec3 p = img.vertex_position[img.vertex_index(uu, r)].cast<double>();
+                double angles = 0.0;
+                for (int64_t t : fan) {
+                    const auto& c = atlas.triangle_corners[size_t(t)];
+                    int at = 0;
+                    double best = 1e300;
+                    for (int m = 0; m < 3; ++m) {
+                        const double d = (c[size_t(m)].cast<double>() - p).squaredNorm();
+                        if (d < best) best = d, at = m;
+                    }
+                    angles += corner_angle(c[size_t(at)].cast<double>(), c[size_t((at + 1) % 3)].cast<double>(),
+                                           c[size_t((at + 2) % 3)].cast<double>());
+                }
+                const double defect = 2.0 * kPi - angles;
+                const int quarters = int(std::lround((turn + defect) / (0.5 * kPi)));
+                if (quarters != 0) per_image[i].push_back({uint32_t(i), uu, r, quarters, p});
+            }
+    });
+    std::vector<ImageSingularity> out;
+    for (auto& v : per_image) out.insert(out.end(), v.begin(), v.end());
+    return out;
+}
+
+double pixel_footprint(const AtlasImage& img, const Vec3& p) {
+    if (img.camera.projection == Projection::Orthographic) return img.camera.pixel_spacing;
+    double u, v, depth;
+    img.camera.project(p, u, v, depth);
+    return std::abs(depth) / img.camera.fx;
+}
+
+// Merges the singularities that several images see at one place: clusters of image singularities closer than
+// a few pixel footprints; a cluster's index is the one most of its images agree on (each image's indices in
+// the cluster summed), ties to the smaller magnitude.
+std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const std::vector<ImageSingularity>& s) {
+    const size_t n = s.size();
+    UnionFind uf(n);
+    std::vector<double> reach(n);
+    for (size_t i = 0; i < n; ++i) reach[i] = 3.0 * pixel_footprint(atlas.images[s[i].image], s[i].position);
+    // Sort by x for a sweep.
+    std::vector<uint32_t> order(n);
+    std::iota(order.begin(), order.end(), uint32_t(0));
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return s[a].position.x() < s[b].position.x(); });
+    const double max_reach = n ? *std::max_element(reach.begin(), reach.end()) : 0.0;
+    for (size_t i = 0; i < n; ++i)
+        for (size_t j = i + 1; j < n && s[order[j]].position.x() - s[order[i]].position.x() <= max_reach; ++j) {
+            const uint32_t a = order[i], b = order[j];
+            if ((s[a].position - s[b].position).norm() <= std::max(reach[a], reach[b])) uf.unite(a, b);
+        }
+    std::map<uint32_t, std::vector<uint32_t>> clusters;
+    for (uint32_t i = 0; i < n; ++i) clusters[uf.find(i)].push_back(i);
+    std::vector<SurfaceSingularity> out;
+    for (const auto& [root, members] : clusters) {
+        std::map<uint32_t, int> per_image;
+        Vec3 sum = Vec3::Zero();
+        for (uint32_t m : members) per_image[s[m].image] += s[m].index_quarters, sum += s[m].position;
+        std::map<int, int> votes;
+        for (const auto& [img, q] : per_image) ++votes[q];
+        int best = 0, best_votes = -1;
+        for (const auto& [q, v] : votes)
+            if (v > best_votes || (v == best_votes && std::abs(q) < std::abs(best))) best = q, best_votes = v;
+        if (best == 0) continue;
+        out.push_back({sum / double(members.size()), best, int(per_image.size())});
+    }
+    return out;
+}
+
+}  // namespace
+
+AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, const AtlasFieldOptions& options) {
+    const size_t n = atlas.triangle_count();
+    AtlasField out;
+    auto t0 = std::chrono::steady_clock::now();
+    SurfaceFeatures features;
+    if (options.given_directions.empty() && (options.crease_constraints || options.curvature_alignment > 0.0))
+        features = estimate_surface_features(set, options.features);
+    out.seconds_features = seconds_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    FieldGraph graph = make_field_graph(atlas, set, features, options, out.edges);
+    std::vector<Vec3> u(n);
+    if (!options.given_directions.empty()) {
+        if (options.given_directions.size() != n)
+            throw InputError("field: " + std::to_string(options.given_directions.size()) + " directions given for " +
+                             std::to_string(n) + " triangles");
+        for (size_t t = 0; t < n; ++t) {
+            const Vec3 d = project_to_plane(options.given_directions[t].cast<double>(), graph.normal[t]);
+            if (!(d.norm() > 1e-6))
+                throw InputError("field: direction " + std::to_string(t) + " is zero or normal to its triangle");
+            u[t] = d.normalized();
+        }
+    } else {
+        CrossFieldResult solved = solve_cross_field(graph, options.solver);
+        u = std::move(solved.direction);
+        out.hard_constraints = solved.hard_constraints;
+    }
+    out.seconds_solve = seconds_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    out.removed.assign(n, 0);
+    mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);
+    relabel_and_match(graph.normal, u, out.edges, out.removed);
+    // Break the 3-cycles that violate the rotation cycle condition, removing greedily the triangle that
+    // takes part in most of them.
+    const auto bad = violated_cycles(out.edges, n, out.removed);
+    out.violated_cycles = bad.size();
+    if (!bad.empty()) {
+        std::vector<uint32_t> count(n, 0);
+        for (const auto& c : bad)
+            for (uint32_t t : c) ++count[t];
+        for (const auto& c : bad) {
+            if (out.removed[c[0]] || out.removed[c[1]] || out.removed[c[2]]) continue;
+            uint32_t pick = c[0];
+            for (uint32_t t : c)
+                if (count[t] > count[pick] || (count[t] == count[pick] && t < pick)) pick = t;
+            out.removed[pick] = 1;
+            ++out.removed_count;
+        }
+        // The tree and labels change with the graph; the cycle conditions do not (they are invariant under
+        // relabelling), so one more pass settles it.
+        mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);
+        relabel_and_match(graph.normal, u, out.edges, out.removed);
+    }
+    out.image_singularities = find_image_singularities(atlas, graph.normal, u, out.removed);
+    out.singularities = merge_singularities(atlas, out.image_singularities);
+    for (const auto& s : out.singularities) out.singularity_index_sum_quarters += s.index_quarters;
+    out.direction.resize(n);
+    for (size_t t = 0; t < n; ++t) out.direction[t] = u[t].cast<float>();
+    out.seconds_topology = seconds_since(t0);
+    return out;
+}
+
+std::vector<Vec3f> read_field_file(const std::string& path, size_t triangle_count) {
+    std::ifstream in(path);
+    if (!in) throw IoError(path + ": no such file or not readable");
+    std::vector<Vec3f> out;
+    std::string line;
+    size_t line_no = 0;
+    while (std::getline(in, line)) {
+        ++line_no;
+        const auto hash = line.find('#');
+        if (hash != std::string::npos) line.resize(hash);
+        std::istringstream s(line);
+        double x, y, z;
+        if (!(s >> x)) continue;  // blank
+        if (!(s >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+            throw InputError(path + ": line " + std::to_string(line_no) + ": expected three numbers \"dx dy dz\"");
+        out.push_back(Vec3f(float(x), float(y), float(z)));
+    }
+    if (out.size() != triangle_count)
+        throw InputError(path + ": " + std::to_string(out.size()) + " directions, but the atlas has " +
+                         std::to_string(triangle_count) + " triangles");
+    return out;
+}
+
+}  // namespace rangequad
