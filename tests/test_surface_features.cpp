@@ -116,6 +116,10 @@ double cylinder_side_quality(const RangeImageSet& set, const SurfaceFeatures& f,
     for_each_sample(set, [&](size_t vi, size_t s, const Vec3& x, const Vec3&) {
         const double rho = std::hypot(x.x(), x.y());
         if (std::abs(rho - radius) > 1e-4 || std::abs(x.z()) > height / 2 - 8 * spacing) return;  // side, off the rims
+        // Only samples the atlas can use: seen within 60 degrees (grazing and exit samples have neighbours
+        // too stretched to be depth-continuous, and no triangle is built on them).
+        const Vec3 radial(x.x() / rho, x.y() / rho, 0.0);
+        if (-radial.dot(set.views[vi].camera.forward()) < std::cos(60.0 * kDegree)) return;
         ++side;
         const Vec3 around = Vec3(-x.y(), x.x(), 0.0) / rho;
         const Vec3 d = f.principal_direction[vi][s].cast<double>();

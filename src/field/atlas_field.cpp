@@ -244,15 +244,17 @@ double corner_angle(const Vec3& p, const Vec3& a, const Vec3& b) {
 }
 
 std::vector<ImageSingularity> find_image_singularities(const Atlas& atlas, const std::vector<Vec3>& normal,
-                                                       const std::vector<Vec3>& u, const std::vector<uint8_t>& removed) {
+                                                       const std::vector<Vec3>& u) {
     std::vector<std::vector<ImageSingularity>> per_image(atlas.images.size());
     tbb::parallel_for(size_t(0), atlas.images.size(), [&](size_t i) {
         const AtlasImage& img = atlas.images[i];
         for (int r = img.cell_v0 + 1; r < img.cell_v0 + img.cells_h; ++r)
             for (int uu = img.cell_u0 + 1; uu < img.cell_u0 + img.cells_w; ++uu) {
                 const auto fan = vertex_fan(atlas, uint32_t(i), uu, r);
+                // Removed triangles still carry the field: the index is a property of the field, and the
+                // triangles removed for cycle violations are exactly those around singularities.
                 bool full = true;
-                for (int64_t t : fan) full = full && t >= 0 && !removed[size_t(t)];
+                for (int64_t t : fan) full = full && t >= 0;
                 if (!full) continue;
                 double turn = 0.0;
                 for (int k = 0; k < 6; ++k) {
@@ -382,7 +384,7 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
         mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);
         relabel_and_match(graph.normal, u, out.edges, out.removed);
     }
-    out.image_singularities = find_image_singularities(atlas, graph.normal, u, out.removed);
+    out.image_singularities = find_image_singularities(atlas, graph.normal, u);
     out.singularities = merge_singularities(atlas, out.image_singularities);
     for (const auto& s : out.singularities) out.singularity_index_sum_quarters += s.index_quarters;
     out.direction.resize(n);

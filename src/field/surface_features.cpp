@@ -92,6 +92,7 @@ void estimate_normals(const RangeView& view, ViewGeometry& g, double stretch) {
 struct Neighbour {
     size_t sample;
     double pixels;
+    int du, dv;  // pixel offset from the centre sample
 };
 
 }  // namespace
@@ -149,7 +150,7 @@ SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const Surfac
                         const int64_t t = view.sample_index(uu, vv, g.layer[s]);
                         if (t < 0 || g.normal[size_t(t)].squaredNorm() == 0.0) continue;
                         const double pixels = std::sqrt(double(du * du + dv * dv));
-                        if (continuous(g, s, size_t(t), pixels, options.max_edge_stretch)) nb.push_back({size_t(t), pixels});
+                        if (continuous(g, s, size_t(t), pixels, options.max_edge_stretch)) nb.push_back({size_t(t), pixels, du, dv});
                     }
 
                     // Crease test: the two most different normals of the neighbourhood (the sample included)
@@ -163,7 +164,8 @@ SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const Surfac
                             const double d = normal_of(a).dot(normal_of(b));
                             if (d < lowest) lowest = d, seed_a = a, seed_b = b;
                         }
-                    bool crease = false;
+                    bool crease = false;   // the neighbourhood splits into two groups of normals
+                    bool is_jump = false;  // ... with a jump between adjacent samples: a real crease
                     Vec3 mean_own = n_i, mean_other = Vec3::Zero();
                     if (lowest < cos_crease) {
                         Vec3 ma = normal_of(seed_a), mb = normal_of(seed_b);
@@ -179,13 +181,29 @@ SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const Surfac
                             mb = sb.normalized();
                         }
                         crease = ma.dot(mb) < cos_crease;
+                        // A crease is a jump between adjacent samples; a smooth but tightly curved surface
+                        // (a thin tube at a coarse resolution) spreads the same angle over the whole
+                        // neighbourhood and has no such jump.
+                        if (crease) {
+                            bool jump = false;
+                            for (size_t a = 0; a < members && !jump; ++a) {
+                                const int au = a == 0 ? 0 : nb[a - 1].du, av = a == 0 ? 0 : nb[a - 1].dv;
+                                if (std::abs(au) > 1 || std::abs(av) > 1) continue;
+                                for (size_t b = a + 1; b < members && !jump; ++b) {
+                                    const int bu = nb[b - 1].du, bv = nb[b - 1].dv;
+                                    if (std::abs(bu - au) > 1 || std::abs(bv - av) > 1) continue;
+                                    jump = normal_of(a).dot(normal_of(b)) < cos_crease;
+                                }
+                            }
+                            is_jump = jump;
+                        }
                         if (crease) {
                             const bool own_is_a = n_i.dot(ma) >= n_i.dot(mb);
                             mean_own = own_is_a ? ma : mb;
                             mean_other = own_is_a ? mb : ma;
                         }
                     }
-                    if (crease) {
+                    if (crease && is_jump) {
                         bool corner = false;
                         for (size_t k = 0; k < members && !corner; ++k)
                             corner = normal_of(k).dot(mean_own) < cos_crease && normal_of(k).dot(mean_other) < cos_crease;

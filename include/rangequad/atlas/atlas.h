@@ -35,7 +35,7 @@ struct AtlasOptions {
     // A kept triangle's 3D edges are at most this many times the pixel footprint times the edge's length in
     // pixels (1 for the axis edges, sqrt 2 for the diagonal). The footprint is the pixel spacing of an
     // orthographic view, depth / f of a pinhole one. At least 1 (a head-on flat triangle's edges are 1).
-    double max_edge_stretch = 3.0;
+    double max_edge_stretch = 2.0;
 
     // Overlaps (Sec. 5). Two triangles of different images overlap when the projection of one into the
     // other's image overlaps it with positive area, their planes are closer than epsilon_d, and their

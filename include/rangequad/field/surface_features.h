@@ -17,7 +17,7 @@ struct SurfaceFeatureOptions {
     double crease_angle_deg = 35.0;
     // Neighbours farther apart in 3D than this many pixel footprints times their pixel distance are on
     // different sheets (depth discontinuity), not neighbours.
-    double max_edge_stretch = 3.0;
+    double max_edge_stretch = 2.0;
     // Noise level of the curvature, as the smallest turn of the normal across the neighbourhood radius that
     // counts as real: |k1| - |k2| below kappa_noise = curvature_noise_deg (in radians) / (radius x footprint)
     // gives anisotropy 0, a ramp up to 2 kappa_noise restores it fully; |k1| below kappa_noise gives no
