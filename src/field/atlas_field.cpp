@@ -292,9 +292,25 @@ double pixel_footprint(const AtlasImage& img, const Vec3& p) {
     return std::abs(depth) / img.camera.fx;
 }
 
-// Merges the singularities that several images see at one place: clusters of image singularities closer than
-// a few pixel footprints; a cluster's index is the one most of its images agree on (each image's indices in
-// the cluster summed), ties to the smaller magnitude.
+// Whether image i sees point p as an interior vertex region: the pixel nearest to p's projection has all
+// six fan triangles and its 3D position is within `reach` of p (the same sheet, not another layer's).
+bool sees_interior(const Atlas& atlas, uint32_t i, const Vec3& p, double reach) {
+    const AtlasImage& img = atlas.images[i];
+    double u, v, depth;
+    if (!img.camera.project(p, u, v, depth)) return false;
+    const int pu = int(std::lround(u)), pv = int(std::lround(v));
+    if (pu <= img.cell_u0 || pv <= img.cell_v0 || pu >= img.cell_u0 + img.cells_w || pv >= img.cell_v0 + img.cells_h)
+        return false;
+    for (int64_t t : vertex_fan(atlas, i, pu, pv))
+        if (t < 0) return false;
+    return (img.vertex_position[img.vertex_index(pu, pv)].cast<double>() - p).norm() <= reach;
+}
+
+// Merges the singularities that several images see at one place. Image singularities closer than a few pixel
+// footprints form a cluster; every image that sees the cluster's place as an interior region votes, with the
+// sum of its singularities in the cluster (0 if it has none there), and the cluster gets the index most
+// images agree on (ties to the smaller magnitude). So a singularity one image alone reports where the
+// others see a regular field is dropped, and one that every image covering it reports is kept once.
 std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const std::vector<ImageSingularity>& s) {
     const size_t n = s.size();
     UnionFind uf(n);
@@ -312,19 +328,34 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const st
         }
     std::map<uint32_t, std::vector<uint32_t>> clusters;
     for (uint32_t i = 0; i < n; ++i) clusters[uf.find(i)].push_back(i);
-    std::vector<SurfaceSingularity> out;
-    for (const auto& [root, members] : clusters) {
+    std::vector<std::pair<uint32_t, std::vector<uint32_t>>> list(clusters.begin(), clusters.end());
+    std::vector<SurfaceSingularity> result(list.size());
+    std::vector<uint8_t> keep(list.size(), 0);
+    tbb::parallel_for(size_t(0), list.size(), [&](size_t c) {
+        const auto& members = list[c].second;
         std::map<uint32_t, int> per_image;
         Vec3 sum = Vec3::Zero();
-        for (uint32_t m : members) per_image[s[m].image] += s[m].index_quarters, sum += s[m].position;
+        double cluster_reach = 0.0;
+        for (uint32_t m : members) {
+            per_image[s[m].image] += s[m].index_quarters;
+            sum += s[m].position;
+            cluster_reach = std::max(cluster_reach, reach[m]);
+        }
+        const Vec3 centre = sum / double(members.size());
         std::map<int, int> votes;
         for (const auto& [img, q] : per_image) ++votes[q];
+        for (uint32_t i = 0; i < atlas.images.size(); ++i)
+            if (!per_image.count(i) && sees_interior(atlas, i, centre, cluster_reach)) ++votes[0];
         int best = 0, best_votes = -1;
         for (const auto& [q, v] : votes)
             if (v > best_votes || (v == best_votes && std::abs(q) < std::abs(best))) best = q, best_votes = v;
-        if (best == 0) continue;
-        out.push_back({sum / double(members.size()), best, int(per_image.size())});
-    }
+        if (best == 0) return;
+        result[c] = {centre, best, int(per_image.size())};
+        keep[c] = 1;
+    });
+    std::vector<SurfaceSingularity> out;
+    for (size_t c = 0; c < list.size(); ++c)
+        if (keep[c]) out.push_back(result[c]);
     return out;
 }
 
