@@ -31,7 +31,7 @@ struct AtlasOptions {
     // Triangulation. A kept triangle faces the camera within this angle (its normal against the direction
     // to the camera). 90 keeps every front-facing triangle; the default keeps each surface point in a
     // handful of images (26 views leave every normal within 28 degrees of some view).
-    double max_view_angle_deg = 50.0;
+    double max_view_angle_deg = 60.0;
     // A kept triangle's 3D edges are at most this many times the pixel footprint times the edge's length in
     // pixels (1 for the axis edges, sqrt 2 for the diagonal). The footprint is the pixel spacing of an
     // orthographic view, depth / f of a pinhole one. At least 1 (a head-on flat triangle's edges are 1).
