@@ -4,11 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
 #include "rangequad/acquire/acquire.h"
 #include "rangequad/atlas/atlas.h"
+#include "rangequad/core/error.h"
 #include "rangequad/field/atlas_field.h"
 #include "rangequad/scene/csg_source.h"
 
@@ -145,4 +148,47 @@ TEST(AtlasField, EveryRemainingThreeCycleSatisfiesTheRotationCycleCondition) {
     for (const auto& e : f.edges)
         if (e.tree) EXPECT_EQ(e.rotation, 0);
     EXPECT_LT(f.removed_count, r.atlas.triangle_count() / 50);
+}
+
+TEST(AtlasField, AFieldFromAFileIsUsedAsGiven) {
+    CsgSource src(make_box(Vec3(2, 1.5, 1)), "box");
+    AcquisitionOptions o;
+    o.resolution = 24;
+    const RangeImageSet set = acquire_range_images(src, o);
+    const Atlas atlas = build_atlas(set);
+    const std::string path = (std::filesystem::temp_directory_path() / "rangequad_field_file.txt").string();
+    {
+        std::ofstream out(path);
+        out << "# one direction per triangle\n";
+        for (size_t t = 0; t < atlas.triangle_count(); ++t) out << "1 0.5 0.25\n";
+    }
+    AtlasFieldOptions fo;
+    fo.given_directions = read_field_file(path, atlas.triangle_count());
+    const AtlasField f = compute_atlas_field(atlas, set, fo);
+    const Vec3 given(1, 0.5, 0.25);
+    for (uint32_t t = 0; t < atlas.triangle_count(); ++t) {
+        const Vec3 n = atlas.triangle_normal[t].cast<double>();
+        const Vec3 d = (given - given.dot(n) * n).normalized();
+        const Vec3 u = f.direction[t].cast<double>();
+        // Relabelling may turn u by quarter turns: it is d or n x d up to sign.
+        ASSERT_GT(std::max(std::abs(u.dot(d)), std::abs(u.dot(n.cross(d)))), 1 - 1e-5) << t;
+    }
+    // A count that does not match is refused, naming the file.
+    {
+        std::ofstream out(path);
+        out << "1 0 0\n";
+    }
+    try {
+        read_field_file(path, atlas.triangle_count());
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  path + ": 1 directions, but the atlas has " + std::to_string(atlas.triangle_count()) + " triangles");
+    }
+    {
+        std::ofstream out(path);
+        out << "1 0 zero\n";
+    }
+    EXPECT_THROW(read_field_file(path, 1), InputError);
+    std::filesystem::remove(path);
 }
