@@ -55,6 +55,7 @@ struct FieldArgs {
     InputArgs in;
     std::string output;
     std::string stats;
+    std::string preview;
     bool verbose = false;
     double max_view_angle = 60.0;
     double epsilon_d = 1.0;
@@ -174,6 +175,7 @@ int run_render(const RenderArgs& a) {
 int run_field(const FieldArgs& a) {
     if (!a.output.empty()) require_output_folder(a.output);
     if (!a.stats.empty()) require_output_folder(a.stats);
+    if (!a.preview.empty()) require_output_folder(a.preview);
     const auto start = std::chrono::steady_clock::now();
     const RangeImageSet set = obtain_range_images(a.in);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -208,6 +210,10 @@ int run_field(const FieldArgs& a) {
     if (!a.output.empty()) {
         write_field_ply(atlas, field, a.output);
         if (!a.in.quiet) std::printf("wrote %s\n", a.output.c_str());
+    }
+    if (!a.preview.empty()) {
+        write_field_preview_png(atlas, field, a.preview);
+        if (!a.in.quiet) std::printf("wrote %s\n", a.preview.c_str());
     }
     if (!a.stats.empty()) {
         nlohmann::json j;
@@ -327,6 +333,7 @@ int main(int argc, char** argv) {
     add_input_options(field, fa.in);
     field->add_option("-o,--output", fa.output, "Write the field as a PLY of line segments and singular points");
     field->add_option("--stats", fa.stats, "Write statistics and singularities as JSON");
+    field->add_option("--preview", fa.preview, "Write a PNG of the field drawn on the range images");
     field->add_flag("-v,--verbose", fa.verbose, "Print timings per stage");
     field->add_option("--max-view-angle", fa.max_view_angle,
                       "Keep triangles facing their camera within this angle (degrees, default 60)")

@@ -15,3 +15,13 @@ void write_field_ply(const Atlas& atlas, const AtlasField& field, const std::str
                      double length = 0.0);
 
 }  // namespace rangequad
+
+namespace rangequad {
+
+// A PNG contact sheet of the field: each range image of hit layer 0 (up to `max_images`), shaded by normal,
+// with the cross of every `stride`-th triangle drawn as two short dark strokes and the surface singularities
+// as dots (red +1/4, blue -1/4, yellow other). Atomic. Throws IoError.
+void write_field_preview_png(const Atlas& atlas, const AtlasField& field, const std::string& path, int max_images = 26,
+                             int stride = 3);
+
+}  // namespace rangequad
