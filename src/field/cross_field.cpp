@@ -11,7 +11,9 @@
 // factorization. The matchings (period jumps) are read off afterwards with cross_matching().
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <complex>
+#include <limits>
 #include <numeric>
 #include <string>
 
@@ -148,6 +150,434 @@ private:
 #endif
 };
 
+
+// ---------------------------------------------------------------------------------------------------------
+// Multilevel solve. Every level holds a Hermitian system E(z) = z^H A z - 2 Re(z^H b) over its free nodes,
+// with A's off-diagonal entries in compressed rows. The finest level is the graph itself with the hard nodes
+// eliminated: an edge from a free node to a hard one is exactly a soft alignment of the free node (weight w,
+// target rho t), so coarser levels never need a notion of hard nodes. A coarse node (aggregate) has a
+// normal and the usual frame; its member i relates to it by z_i = p_i Z (p_i: the aggregate frame's e1
+// transported into i's tangent plane, to the 4th power, |p_i| = 1). The coarse system is the Galerkin
+// projection P^H A P, P^H b: the energy of a prolonged field is exactly the coarse energy, and the coarse
+// off-diagonal sum_e w_e conj(p_a) rho_ab p_b is the transport between the aggregates' normals up to the
+// holonomy of the small loops it closes (which the exact projection keeps, in the coarse diagonal, instead
+// of dropping it). Unit fields stay unit under prolongation, so the eigenvector case's unit field problem
+// is consistent across levels too.
+
+struct Level {
+    size_t n = 0;
+    std::vector<Vec3> normal;
+    std::vector<uint32_t> row;  // n + 1 offsets into col / val
+    std::vector<uint32_t> col;
+    std::vector<Complex> val;  // A_ij, i != j (A_ji = conj(A_ij))
+    std::vector<double> diag;  // A_ii
+    std::vector<double> mass;  // (P^H P)_ii: the number of finest nodes below (the eigenproblem's metric)
+    std::vector<Complex> b;
+    std::vector<int> component;   // of the graph
+    std::vector<char> aligned;    // the node's component has alignment: linear solve, else eigenproblem
+    std::vector<uint32_t> parent;  // aggregate on the next coarser level
+    std::vector<Complex> p;        // z_i = p_i Z_parent
+};
+
+// Sum of f(i) over [0, n), in parallel but in a fixed order: blocks of fixed size summed in index order,
+// then the block sums in block order, so the result does not depend on the number of threads.
+template <class F>
+double deterministic_sum(size_t n, F f) {
+    constexpr size_t block = 4096;
+    const size_t blocks = (n + block - 1) / block;
+    std::vector<double> part(blocks, 0.0);
+    tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
+        double s = 0.0;
+        for (size_t i = k * block, end = std::min(n, i + block); i < end; ++i) s += f(i);
+        part[k] = s;
+    });
+    double s = 0.0;
+    for (double x : part) s += x;
+    return s;
+}
+
+// Greedy aggregation, serial and in node order (deterministic): an unassigned node with unassigned
+// neighbours seeds an aggregate, which grows breadth first, each node's unassigned neighbours taken strongest
+// coupling first, up to `target` nodes. A node whose neighbours were all taken before it could seed joins
+// the neighbouring aggregate it is most strongly coupled to (isolated nodes stay alone). Returns the count.
+uint32_t aggregate(const Level& L, int target, std::vector<uint32_t>& parent) {
+    constexpr uint32_t none = std::numeric_limits<uint32_t>::max();
+    parent.assign(L.n, none);
+    uint32_t count = 0;
+    std::vector<uint32_t> queue, leftover;
+    std::vector<std::pair<double, uint32_t>> candidates;
+    for (uint32_t seed = 0; seed < L.n; ++seed) {
+        if (parent[seed] != none) continue;
+        bool free_neighbour = false;
+        for (uint32_t k = L.row[seed]; k < L.row[seed + 1] && !free_neighbour; ++k) free_neighbour = parent[L.col[k]] == none;
+        if (!free_neighbour) {
+            leftover.push_back(seed);
+            continue;
+        }
+        const uint32_t id = count++;
+        parent[seed] = id;
+        queue.assign(1, seed);
+        int size = 1;
+        for (size_t q = 0; q < queue.size() && size < target; ++q) {
+            const uint32_t i = queue[q];
+            candidates.clear();
+            for (uint32_t k = L.row[i]; k < L.row[i + 1]; ++k)
+                if (parent[L.col[k]] == none) candidates.emplace_back(-std::abs(L.val[k]), L.col[k]);
+            std::sort(candidates.begin(), candidates.end());  // strongest first, ties by index
+            for (const auto& [strength, j] : candidates) {
+                if (size >= target) break;
+                if (parent[j] != none) continue;  // a repeated (parallel) edge
+                parent[j] = id;
+                queue.push_back(j);
+                ++size;
+            }
+        }
+    }
+    for (uint32_t i : leftover) {
+        double best = -1.0;
+        uint32_t to = none;
+        for (uint32_t k = L.row[i]; k < L.row[i + 1]; ++k) {
+            const double s = std::abs(L.val[k]);
+            if (parent[L.col[k]] != none && s > best) best = s, to = parent[L.col[k]];
+        }
+        parent[i] = to != none ? to : count++;
+    }
+    return count;
+}
+
+// The next coarser level of L (fills L.parent and L.p).
+Level coarsen(Level& L, int target) {
+    Level C;
+    C.n = aggregate(L, target, L.parent);
+    // Members of each aggregate, in node order (fixes every summation order below).
+    std::vector<uint32_t> first(C.n + 1, 0), member(L.n);
+    for (size_t i = 0; i < L.n; ++i) ++first[L.parent[i] + 1];
+    for (size_t a = 0; a < C.n; ++a) first[a + 1] += first[a];
+    {
+        std::vector<uint32_t> fill(first.begin(), first.end() - 1);
+        for (uint32_t i = 0; i < L.n; ++i) member[fill[L.parent[i]]++] = i;
+    }
+    C.normal.resize(C.n);
+    C.mass.resize(C.n);
+    C.component.resize(C.n);
+    C.aligned.resize(C.n);
+    tbb::parallel_for(size_t(0), C.n, [&](size_t a) {
+        Vec3 s = Vec3::Zero();
+        double m = 0.0;
+        for (uint32_t k = first[a]; k < first[a + 1]; ++k) {
+            s += L.mass[member[k]] * L.normal[member[k]];
+            m += L.mass[member[k]];
+        }
+        const uint32_t lead = member[first[a]];
+        // Members with (nearly) cancelling normals, e.g. both sides of a thin wall: take the leader's.
+        C.normal[a] = s.norm() > 1e-3 * m ? Vec3(s.normalized()) : L.normal[lead];
+        C.mass[a] = m;
+        C.component[a] = L.component[lead];
+        C.aligned[a] = L.aligned[lead];
+    });
+    L.p.resize(L.n);
+    tbb::parallel_for(size_t(0), L.n, [&](size_t i) {
+        const uint32_t a = L.parent[i];
+        L.p[i] = fourth_power(field_detail::tangent_frame(L.normal[i]),
+                              transport(field_detail::tangent_frame(C.normal[a]).e1, C.normal[a], L.normal[i]));
+    });
+    // Galerkin rows, one aggregate at a time in parallel: entries gathered in member / row order, stably
+    // sorted by coarse column and summed in that order.
+    std::vector<std::vector<std::pair<uint32_t, Complex>>> rows(C.n);
+    C.diag.resize(C.n);
+    C.b.resize(C.n);
+    tbb::parallel_for(size_t(0), C.n, [&](size_t a) {
+        auto& r = rows[a];
+        double d = 0.0;
+        Complex rhs(0.0, 0.0);
+        for (uint32_t k = first[a]; k < first[a + 1]; ++k) {
+            const uint32_t i = member[k];
+            const Complex pi = std::conj(L.p[i]);
+            d += L.diag[i];
+            rhs += pi * L.b[i];
+            for (uint32_t e = L.row[i]; e < L.row[i + 1]; ++e) {
+                const uint32_t j = L.col[e];
+                const Complex v = pi * L.val[e] * L.p[j];
+                if (L.parent[j] == a) d += v.real();  // the pair ij, ji inside: 2 Re(conj(p_i) A_ij p_j)
+                else r.emplace_back(L.parent[j], v);
+            }
+        }
+        std::stable_sort(r.begin(), r.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+        size_t out = 0;
+        for (size_t k = 0; k < r.size(); ++k) {
+            if (out > 0 && r[out - 1].first == r[k].first) r[out - 1].second += r[k].second;
+            else r[out++] = r[k];
+        }
+        r.resize(out);
+        C.diag[a] = d;
+        C.b[a] = rhs;
+    });
+    C.row.assign(C.n + 1, 0);
+    for (size_t a = 0; a < C.n; ++a) C.row[a + 1] = C.row[a] + uint32_t(rows[a].size());
+    C.col.resize(C.row[C.n]);
+    C.val.resize(C.row[C.n]);
+    tbb::parallel_for(size_t(0), C.n, [&](size_t a) {
+        uint32_t k = C.row[a];
+        for (const auto& [c, v] : rows[a]) C.col[k] = c, C.val[k++] = v;
+    });
+    return C;
+}
+
+// The coarsest level, solved like the direct path: the linear system on aligned components, the smallest
+// generalised eigenvector A x = mu M x (M: the aggregates' masses) on the others, normalised per node.
+void solve_coarsest(const Level& L, const CrossFieldOptions& options, int components, std::vector<Complex>& z,
+                    CrossFieldResult& result) {
+    const int k = int(L.n);
+    z.assign(L.n, Complex(0.0, 0.0));
+    if (k == 0) return;
+    double mean_diagonal = 0.0;
+    for (double d : L.diag) mean_diagonal += d;
+    const double shift = 1e-9 * std::max(mean_diagonal / k, 1e-300);
+    std::vector<Eigen::Triplet<Complex, int>> triplets;
+    triplets.reserve(L.val.size() / 2 + L.n);
+    ComplexVector rhs(k);
+    for (int i = 0; i < k; ++i) {
+        for (uint32_t e = L.row[i]; e < L.row[i + 1]; ++e)
+            if (int(L.col[e]) < i) triplets.emplace_back(i, int(L.col[e]), L.val[e]);
+        double d = L.diag[i] + (L.aligned[i] ? 0.0 : shift * L.mass[i]);
+        if (d == 0.0) d = 1.0;
+        triplets.emplace_back(i, i, Complex(d, 0.0));
+        rhs[i] = L.aligned[i] ? L.b[i] : Complex(0.0, 0.0);
+    }
+    SparseMatrix A(k, k);
+    A.setFromTriplets(triplets.begin(), triplets.end());
+    const auto t_factor = Clock::now();
+    HermitianSolver solver(options.solver);
+    if (!solver.compute(A))
+        throw SolverError("solve_cross_field: the factorization of the " + std::to_string(k) + " x " +
+                          std::to_string(k) + " coarsest multilevel system failed");
+    result.factor_seconds = seconds_since(t_factor);
+    ComplexVector x = solver.solve(rhs);
+    bool any_unaligned = false;
+    for (char a : L.aligned) any_unaligned |= !a;
+    if (any_unaligned) {
+        // Inverse iteration x <- A^{-1} M x, M-normalised per component, from z = 1 (as in the direct path).
+        std::vector<double> norm2(static_cast<size_t>(components));
+        auto normalise = [&](ComplexVector& v) {
+            std::fill(norm2.begin(), norm2.end(), 0.0);
+            for (int i = 0; i < k; ++i)
+                if (!L.aligned[i]) norm2[size_t(L.component[i])] += L.mass[i] * std::norm(v[i]);
+            for (int i = 0; i < k; ++i)
+                if (!L.aligned[i]) {
+                    const double s = norm2[size_t(L.component[i])];
+                    v[i] = s > 0.0 ? v[i] / std::sqrt(s) : Complex(1.0, 0.0);
+                }
+        };
+        ComplexVector y = ComplexVector::Zero(k);
+        for (int i = 0; i < k; ++i)
+            if (!L.aligned[i]) y[i] = 1.0;
+        normalise(y);
+        for (int it = 0; it < options.max_eigen_iterations; ++it) {
+            ComplexVector my = ComplexVector::Zero(k);
+            for (int i = 0; i < k; ++i)
+                if (!L.aligned[i]) my[i] = L.mass[i] * y[i];
+            ComplexVector next = solver.solve(my);
+            normalise(next);
+            std::vector<double> change(size_t(components), 0.0);
+            for (int i = 0; i < k; ++i)
+                if (!L.aligned[i]) change[size_t(L.component[i])] += L.mass[i] * std::norm(next[i] - y[i]);
+            double worst = 0.0;
+            for (double c : change) worst = std::max(worst, c);
+            for (int i = 0; i < k; ++i)
+                if (!L.aligned[i]) y[i] = next[i];
+            result.eigen_iterations = it + 1;
+            if (std::sqrt(worst) < options.eigen_tolerance) break;
+        }
+        for (int i = 0; i < k; ++i)
+            if (!L.aligned[i]) x[i] = y[i];
+    }
+    for (int i = 0; i < k; ++i) z[size_t(i)] = x[i];
+}
+
+// (A z)_i, in parallel (each row written by one task, summed in row order).
+void multiply(const Level& L, const std::vector<Complex>& z, std::vector<Complex>& out) {
+    tbb::parallel_for(size_t(0), L.n, [&](size_t i) {
+        Complex s = L.diag[i] * z[i];
+        for (uint32_t e = L.row[i]; e < L.row[i + 1]; ++e) s += L.val[e] * z[L.col[e]];
+        out[i] = s;
+    });
+}
+
+// Jacobi-preconditioned CG on A z = b restricted to the rows with active[i] (a union of components: A does
+// not couple them to the others, so masking the others out leaves an exact CG on the active subsystem).
+// Warm start z; stops after `iterations` or at a relative residual of 1e-10 (rounding: more steps only add
+// noise). Returns the iterations done.
+int conjugate_gradient(const Level& L, const std::vector<char>& active, const std::vector<Complex>& b, int iterations,
+                       std::vector<Complex>& z) {
+    const size_t n = L.n;
+    std::vector<Complex> r(n), y(n), p(n), q(n);
+    auto inv_diag = [&](size_t i) { return L.diag[i] > 0.0 ? 1.0 / L.diag[i] : 0.0; };
+    multiply(L, z, q);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+        r[i] = active[i] ? b[i] - q[i] : Complex(0.0, 0.0);
+        y[i] = inv_diag(i) * r[i];
+        p[i] = y[i];
+    });
+    double ry = deterministic_sum(n, [&](size_t i) { return (std::conj(r[i]) * y[i]).real(); });
+    const double b2 = deterministic_sum(n, [&](size_t i) { return active[i] ? std::norm(b[i]) : 0.0; });
+    int it = 0;
+    for (; it < iterations; ++it) {
+        const double r2 = deterministic_sum(n, [&](size_t i) { return std::norm(r[i]); });
+        if (!(r2 > 1e-20 * b2)) break;
+        multiply(L, p, q);
+        const double pq = deterministic_sum(n, [&](size_t i) { return active[i] ? (std::conj(p[i]) * q[i]).real() : 0.0; });
+        if (!(pq > 0.0)) break;
+        const double alpha = ry / pq;
+        tbb::parallel_for(size_t(0), n, [&](size_t i) {
+            if (!active[i]) return;
+            z[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            y[i] = inv_diag(i) * r[i];
+        });
+        const double ry_next = deterministic_sum(n, [&](size_t i) { return (std::conj(r[i]) * y[i]).real(); });
+        const double beta = ry_next / ry;
+        ry = ry_next;
+        tbb::parallel_for(size_t(0), n, [&](size_t i) { p[i] = y[i] + beta * p[i]; });
+    }
+    return it;
+}
+
+// Aligned components: CG on the level's linear system, warm started from the prolongation.
+int smooth_linear(const Level& L, int iterations, std::vector<Complex>& z) {
+    bool any = false;
+    for (char a : L.aligned) any |= a != 0;
+    return any ? conjugate_gradient(L, L.aligned, L.b, iterations, z) : 0;
+}
+
+// Unaligned components: one step of inverse iteration, A y = M x, solved inexactly by CG warm started from
+// x / rho (rho: x's Rayleigh quotient in its component, so the start is exact along the eigenvector and
+// the initial residual is only x's rough part, which CG removes first), then M-normalised per component.
+// Smoothing the unnormalised eigenvector keeps the multilevel on the direct path's answer; damped Jacobi
+// sweeps of the unit field ("average of transported neighbours, renormalised") lower the unit field's energy
+// below the direct one's by cancelling singularity pairs (32k-face torus: 16 singularities become 12, the
+// energy drops 18%), i.e. converge to a different field.
+int smooth_eigen(const Level& L, int iterations, int components, std::vector<Complex>& z) {
+    std::vector<char> active(L.n);
+    bool any = false;
+    for (size_t i = 0; i < L.n; ++i) any |= (active[i] = !L.aligned[i]) != 0;
+    if (!any) return 0;
+    std::vector<Complex> q(L.n), b(L.n, Complex(0.0, 0.0));
+    multiply(L, z, q);
+    std::vector<double> num(static_cast<size_t>(components), 0.0), den(static_cast<size_t>(components), 0.0);
+    for (size_t i = 0; i < L.n; ++i)  // serial: a fixed summation order per component
+        if (active[i]) {
+            num[size_t(L.component[i])] += (std::conj(z[i]) * q[i]).real();
+            den[size_t(L.component[i])] += L.mass[i] * std::norm(z[i]);
+        }
+    tbb::parallel_for(size_t(0), L.n, [&](size_t i) {
+        if (!active[i]) return;
+        const size_t c = size_t(L.component[i]);
+        b[i] = L.mass[i] * z[i];
+        // A zero quotient (a constant field on a flat component) is already the eigenvector: keep it.
+        const double rho = den[c] > 0.0 ? num[c] / den[c] : 0.0;
+        if (rho > 0.0) z[i] /= rho;
+        else active[i] = 0;
+    });
+    const int done = conjugate_gradient(L, active, b, iterations, z);
+    std::fill(den.begin(), den.end(), 0.0);
+    for (size_t i = 0; i < L.n; ++i)
+        if (!L.aligned[i]) den[size_t(L.component[i])] += L.mass[i] * std::norm(z[i]);
+    tbb::parallel_for(size_t(0), L.n, [&](size_t i) {
+        if (!L.aligned[i] && den[size_t(L.component[i])] > 0.0) z[i] /= std::sqrt(den[size_t(L.component[i])]);
+    });
+    return done;
+}
+
+// z per free node (numbered as node_of_unknown).
+std::vector<Complex> solve_multilevel(const FieldGraph& graph, const CrossFieldOptions& options,
+                                      const std::vector<Vec3>& normal, const std::vector<Complex>& rho,
+                                      const std::vector<Complex>& target, const std::vector<double>& soft,
+                                      const std::vector<int>& component,
+                                      const std::vector<char>& component_aligned, const std::vector<int>& unknown,
+                                      const std::vector<uint32_t>& node_of_unknown, CrossFieldResult& result) {
+    const auto t_build = Clock::now();
+    std::vector<Level> levels(1);
+    {
+        Level& F = levels[0];
+        F.n = node_of_unknown.size();
+        F.normal.resize(F.n);
+        F.diag.assign(F.n, 0.0);
+        F.mass.assign(F.n, 1.0);
+        F.b.assign(F.n, Complex(0.0, 0.0));
+        F.component.resize(F.n);
+        F.aligned.resize(F.n);
+        F.row.assign(F.n + 1, 0);
+        for (const auto& e : graph.edges)
+            if (unknown[e[0]] >= 0 && unknown[e[1]] >= 0) ++F.row[unknown[e[0]] + 1], ++F.row[unknown[e[1]] + 1];
+        for (size_t u = 0; u < F.n; ++u) F.row[u + 1] += F.row[u];
+        F.col.resize(F.row[F.n]);
+        F.val.resize(F.row[F.n]);
+        std::vector<uint32_t> fill(F.row.begin(), F.row.end() - 1);
+        for (size_t e = 0; e < graph.edges.size(); ++e) {
+            const uint32_t a = graph.edges[e][0], b = graph.edges[e][1];
+            const double w = graph.edge_weight[e];
+            const int ua = unknown[a], ub = unknown[b];
+            if (ua >= 0) F.diag[size_t(ua)] += w;
+            if (ub >= 0) F.diag[size_t(ub)] += w;
+            if (ua >= 0 && ub >= 0) {
+                F.col[fill[ua]] = uint32_t(ub), F.val[fill[ua]++] = -w * rho[e];
+                F.col[fill[ub]] = uint32_t(ua), F.val[fill[ub]++] = -w * std::conj(rho[e]);
+            } else if (ua >= 0) {
+                F.b[size_t(ua)] += w * rho[e] * target[b];  // the hard neighbour as a soft target
+            } else if (ub >= 0) {
+                F.b[size_t(ub)] += w * std::conj(rho[e]) * target[a];
+            }
+        }
+        for (size_t u = 0; u < F.n; ++u) {
+            const uint32_t i = node_of_unknown[u];
+            F.normal[u] = normal[i];
+            F.diag[u] += soft[i];
+            F.b[u] += soft[i] * target[i];
+            F.component[u] = component[i];
+            F.aligned[u] = component_aligned[size_t(component[i])];
+        }
+    }
+    std::vector<double> build_seconds;
+    while (levels.back().n > options.multilevel_coarsest) {
+        const auto t0 = Clock::now();
+        Level coarse = coarsen(levels.back(), options.multilevel_aggregate_size);
+        build_seconds.push_back(seconds_since(t0));
+        // Stalled (e.g. a graph of isolated nodes): stop and factor what there is.
+        const bool stalled = coarse.n * 10 > levels.back().n * 9;
+        levels.push_back(std::move(coarse));
+        if (stalled) break;
+    }
+    build_seconds.push_back(0.0);
+    result.assemble_seconds += seconds_since(t_build);
+
+    const auto t_solve = Clock::now();
+    result.levels.resize(levels.size());
+    for (size_t l = 0; l < levels.size(); ++l) {
+        result.levels[l].nodes = levels[l].n;
+        result.levels[l].entries = levels[l].val.size();
+        result.levels[l].build_seconds = build_seconds[l];
+    }
+    std::vector<Complex> z;
+    {
+        const auto t0 = Clock::now();
+        solve_coarsest(levels.back(), options, result.components, z, result);
+        result.levels.back().smooth_seconds = seconds_since(t0);
+    }
+    for (size_t l = levels.size() - 1; l-- > 0;) {
+        const auto t0 = Clock::now();
+        const Level& L = levels[l];
+        std::vector<Complex> fine(L.n);
+        tbb::parallel_for(size_t(0), L.n, [&](size_t i) { fine[i] = L.p[i] * z[L.parent[i]]; });
+        z.swap(fine);
+        const int cg = smooth_linear(L, options.multilevel_smoothing_iterations, z);
+        const int sweeps = smooth_eigen(L, options.multilevel_smoothing_iterations, result.components, z);
+        result.levels[l].smoothing_iterations = std::max(cg, sweeps);
+        result.levels[l].smooth_seconds = seconds_since(t0);
+    }
+    result.solve_seconds = seconds_since(t_solve) - result.factor_seconds;
+    return z;
+}
+
 }  // namespace
 
 CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOptions& options) {
@@ -207,6 +637,17 @@ CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOpti
         }
     const int k = int(node_of_unknown.size());
 
+    if (options.multilevel_aggregate_size < 2) fail("multilevel_aggregate_size must be >= 2");
+    if (options.multilevel_smoothing_iterations < 0) fail("multilevel_smoothing_iterations must be >= 0");
+    const bool multilevel = options.method == CrossFieldMethod::Multilevel ||
+                            (options.method == CrossFieldMethod::Automatic && size_t(k) >= options.multilevel_threshold);
+    ComplexVector z = ComplexVector::Zero(k);
+    if (multilevel) {
+        result.assemble_seconds = seconds_since(t_assemble);
+        const std::vector<Complex> zm = solve_multilevel(graph, options, normal, rho, target, soft, component,
+                                                         component_aligned, unknown, node_of_unknown, result);
+        for (int u = 0; u < k; ++u) z[u] = zm[size_t(u)];
+    } else {
     // Lower triangle of A (SimplicialLDLT reads only that), and b. The diagonal of a node counts its edges'
     // weights (|rho| = 1) and its soft alignment weight.
     std::vector<double> diagonal(size_t(k), 0.0);
@@ -260,7 +701,6 @@ CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOpti
     result.factor_seconds = seconds_since(t_factor);
 
     const auto t_solve = Clock::now();
-    ComplexVector z = ComplexVector::Zero(k);
     if (k > 0) z = solver.solve(rhs);
 
     if (result.unaligned_components > 0) {
@@ -299,6 +739,7 @@ CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOpti
         for (int u : free_component_unknowns) z[u] = x[u];
     }
     result.solve_seconds = seconds_since(t_solve);
+    }  // direct
 
     // Unit field: z per node (hard nodes: their target), normalised; theta = arg(z) / 4.
     std::vector<Complex> unit(n);

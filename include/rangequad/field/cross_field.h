@@ -32,8 +32,26 @@ enum class CrossFieldSolver {
     Cholmod,         // CHOLMOD supernodal LLT (its own AMD / METIS ordering); InputError if not built in
 };
 
+enum class CrossFieldMethod {
+    Automatic,   // Direct below multilevel_threshold free nodes, Multilevel from there on
+    Direct,      // one sparse factorization of the whole system: exact, but its fill-in explodes on dense graphs
+    Multilevel,  // aggregation hierarchy, direct solve on the coarsest level only, smoothing on the way up
+};
+
 struct CrossFieldOptions {
+    // Which sparse factorization the direct solves use (the whole system, or the multilevel's coarsest level).
     CrossFieldSolver solver = CrossFieldSolver::Automatic;
+    CrossFieldMethod method = CrossFieldMethod::Automatic;
+    // Automatic picks Multilevel from this many free (not hard) nodes on. Below it the direct factorization
+    // takes well under a second even on overlap graphs, and is exact.
+    size_t multilevel_threshold = 20000;
+    // Multilevel: coarsen until a level has at most this many nodes (that level is factored directly).
+    size_t multilevel_coarsest = 3000;
+    // Multilevel: nodes per aggregate the greedy aggregation aims at (>= 2).
+    int multilevel_aggregate_size = 12;
+    // Multilevel: smoothing iterations per level on the way up (>= 0): preconditioned CG iterations on
+    // aligned components, damped Jacobi sweeps of the unit field on unaligned ones.
+    int multilevel_smoothing_iterations = 30;
     // Overall scale of the soft alignment terms against smoothness (lambda: the term of node i is
     // lambda * area_i * align_weight_i * |z_i - a_i|^2). >= 0.
     double alignment_strength = 1.0;
@@ -53,7 +71,17 @@ struct CrossFieldResult {
     int unaligned_components = 0;  // of them, those with no alignment (solved as an eigenproblem)
     int eigen_iterations = 0;      // inverse power iterations used (0 if every component is aligned)
     // Wall-clock seconds of the stages, for the pipeline's report (not part of the deterministic output).
+    // Multilevel: assemble counts the hierarchy's construction, factor and solve the coarsest level's, and
+    // the smoothing on the way up is in solve too.
     double assemble_seconds = 0.0, factor_seconds = 0.0, solve_seconds = 0.0;
+    // Multilevel only (empty for Direct): the hierarchy, finest first.
+    struct Level {
+        size_t nodes = 0, entries = 0;  // unknowns, and off-diagonal entries of the level's matrix
+        double build_seconds = 0.0;     // coarsening this level into the next one and assembling that one
+        double smooth_seconds = 0.0;    // prolongation onto this level and its smoothing (coarsest: its solve)
+        int smoothing_iterations = 0;   // CG iterations or Jacobi sweeps done on this level
+    };
+    std::vector<Level> levels;
 };
 
 // Preconditions (checked on entry, InputError naming the field and the offending index otherwise):
@@ -62,8 +90,14 @@ struct CrossFieldResult {
 // align_direction and align_weight are both empty or both one per node; weights are >= 0 (or hard), not NaN;
 // a weighted node's direction has a non-zero tangent part (it is projected into the tangent plane).
 // Nodes of a connected component with no alignment at all get the smoothest field of that component (the
-// eigenvector of the smallest eigenvalue of its connection Laplacian). Deterministic (serial solve).
-// Throws SolverError if the factorization fails.
+// eigenvector of the smallest eigenvalue of its connection Laplacian). Deterministic: the same result for any
+// number of threads (parallel loops write disjoint entries, sums are reduced in a fixed order).
+// Multilevel (large graphs): greedy aggregation in node order along the strongest couplings, the coarse
+// systems by Galerkin projection through the transport of each aggregate's frame to its members, a direct
+// solve of the coarsest one, then on each finer level the prolonged field smoothed by Jacobi-preconditioned CG
+// (aligned components) or damped Jacobi sweeps of the unit field (unaligned ones). Approximate: its energy
+// is within a few percent of the direct solve's on the tests' meshes (see tests/test_cross_field_multilevel).
+// Throws SolverError if a factorization fails.
 CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOptions& options = {});
 
 // The rotation, in multiples of pi/2 (0..3), that best matches node a's cross to node b's: the k for which
