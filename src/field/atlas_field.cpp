@@ -292,31 +292,40 @@ double pixel_footprint(const AtlasImage& img, const Vec3& p) {
     return std::abs(depth) / img.camera.fx;
 }
 
-// Whether image i sees point p as an interior vertex region: the pixel nearest to p's projection has all
-// six fan triangles and its 3D position is within `reach` of p (the same sheet, not another layer's).
-bool sees_interior(const Atlas& atlas, uint32_t i, const Vec3& p, double reach) {
+// Whether image i sees the whole disk of radius `radius` around surface point p as interior: every pixel
+// within that radius of p's projection has its full fan of six triangles, on the same sheet as p.
+bool sees_disk(const Atlas& atlas, uint32_t i, const Vec3& p, double radius) {
     const AtlasImage& img = atlas.images[i];
     double u, v, depth;
     if (!img.camera.project(p, u, v, depth)) return false;
-    const int pu = int(std::lround(u)), pv = int(std::lround(v));
-    if (pu <= img.cell_u0 || pv <= img.cell_v0 || pu >= img.cell_u0 + img.cells_w || pv >= img.cell_v0 + img.cells_h)
-        return false;
-    for (int64_t t : vertex_fan(atlas, i, pu, pv))
-        if (t < 0) return false;
-    return (img.vertex_position[img.vertex_index(pu, pv)].cast<double>() - p).norm() <= reach;
+    const double footprint = pixel_footprint(img, p);
+    const int reach = int(std::ceil(radius / footprint));
+    const int cu = int(std::lround(u)), cv = int(std::lround(v));
+    for (int pv = cv - reach; pv <= cv + reach; ++pv)
+        for (int pu = cu - reach; pu <= cu + reach; ++pu) {
+            if ((pu - cu) * (pu - cu) + (pv - cv) * (pv - cv) > reach * reach) continue;
+            if (pu <= img.cell_u0 || pv <= img.cell_v0 || pu >= img.cell_u0 + img.cells_w || pv >= img.cell_v0 + img.cells_h)
+                return false;
+            for (int64_t t : vertex_fan(atlas, i, pu, pv))
+                if (t < 0) return false;
+            const Vec3 q = img.vertex_position[img.vertex_index(pu, pv)].cast<double>();
+            if ((q - p).norm() > 2.0 * radius + 2.0 * footprint) return false;  // another sheet
+        }
+    return true;
 }
 
 // Merges the singularities that several images see at one place. Image singularities closer than a few pixel
-// footprints form a cluster; every image that sees the cluster's place as an interior region votes, with the
-// sum of its singularities in the cluster (0 if it has none there), and the cluster gets the index most
-// images agree on (ties to the smaller magnitude). So a singularity one image alone reports where the
-// others see a regular field is dropped, and one that every image covering it reports is kept once.
+// footprints form a cluster. Every image that sees the whole disk around the cluster (its extent plus a
+// margin) as interior votes with the sum of its own singularities inside that disk -- 0 if it has none --
+// and the cluster gets the index most images agree on (ties to the smaller magnitude). Images that only
+// see part of the disk abstain. So a singularity one image alone reports where the others see a regular
+// field drops out, two close singularities seen together by some images and apart by others are counted
+// once, and every singularity is counted once however many images see it.
 std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const std::vector<ImageSingularity>& s) {
     const size_t n = s.size();
     UnionFind uf(n);
     std::vector<double> reach(n);
     for (size_t i = 0; i < n; ++i) reach[i] = 3.0 * pixel_footprint(atlas.images[s[i].image], s[i].position);
-    // Sort by x for a sweep.
     std::vector<uint32_t> order(n);
     std::iota(order.begin(), order.end(), uint32_t(0));
     std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return s[a].position.x() < s[b].position.x(); });
@@ -333,19 +342,22 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const st
     std::vector<uint8_t> keep(list.size(), 0);
     tbb::parallel_for(size_t(0), list.size(), [&](size_t c) {
         const auto& members = list[c].second;
-        std::map<uint32_t, int> per_image;
         Vec3 sum = Vec3::Zero();
-        double cluster_reach = 0.0;
-        for (uint32_t m : members) {
-            per_image[s[m].image] += s[m].index_quarters;
-            sum += s[m].position;
-            cluster_reach = std::max(cluster_reach, reach[m]);
-        }
+        double margin = 0.0;
+        for (uint32_t m : members) sum += s[m].position, margin = std::max(margin, reach[m]);
         const Vec3 centre = sum / double(members.size());
+        double radius = margin;
+        for (uint32_t m : members) radius = std::max(radius, (s[m].position - centre).norm() + margin);
+        std::map<uint32_t, int> per_image;
+        for (uint32_t m : members) per_image[s[m].image] += s[m].index_quarters;
         std::map<int, int> votes;
-        for (const auto& [img, q] : per_image) ++votes[q];
-        for (uint32_t i = 0; i < atlas.images.size(); ++i)
-            if (!per_image.count(i) && sees_interior(atlas, i, centre, cluster_reach)) ++votes[0];
+        for (uint32_t i = 0; i < atlas.images.size(); ++i) {
+            if (!sees_disk(atlas, i, centre, radius)) continue;
+            auto it = per_image.find(i);
+            ++votes[it == per_image.end() ? 0 : it->second];
+        }
+        if (votes.empty())  // no image sees the whole disk: trust the images that report it
+            for (const auto& [img, q] : per_image) ++votes[q];
         int best = 0, best_votes = -1;
         for (const auto& [q, v] : votes)
             if (v > best_votes || (v == best_votes && std::abs(q) < std::abs(best))) best = q, best_votes = v;

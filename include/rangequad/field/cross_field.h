@@ -51,7 +51,7 @@ struct CrossFieldOptions {
     int multilevel_aggregate_size = 12;
     // Multilevel: smoothing iterations per level on the way up (>= 0): preconditioned CG iterations on
     // aligned components, damped Jacobi sweeps of the unit field on unaligned ones.
-    int multilevel_smoothing_iterations = 30;
+    int multilevel_smoothing_iterations = 100;
     // Overall scale of the soft alignment terms against smoothness (lambda: the term of node i is
     // lambda * area_i * align_weight_i * |z_i - a_i|^2). >= 0.
     double alignment_strength = 1.0;
