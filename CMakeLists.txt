@@ -64,6 +64,8 @@ target_link_libraries(rangequad PRIVATE rangequad_lib CLI11::CLI11 nlohmann_json
 if(RANGEQUAD_BUILD_BENCHMARKS)
   add_executable(rangequad_bench tools/bench_acquire.cpp)
   target_link_libraries(rangequad_bench PRIVATE rangequad_lib)
+  add_executable(rangequad_bench_winding tools/bench_winding.cpp)
+  target_link_libraries(rangequad_bench_winding PRIVATE rangequad_lib)
 endif()
 
 if(RANGEQUAD_BUILD_TESTS)

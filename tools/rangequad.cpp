@@ -41,6 +41,8 @@ struct InputArgs {
     bool trust_winding = false;
     bool openscad_facets = false;
     std::optional<double> merge_tolerance;
+    std::string repair = "auto";
+    bool open = false;
     bool quiet = false;
 };
 
@@ -104,6 +106,12 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
     cmd->add_option("--merge-tolerance", a.merge_tolerance,
                     "Mesh input: hits closer than this (relative to the bounding-box diagonal) along a ray are one")
         ->check(CLI::Range(0.0, 0.01));
+    cmd->add_option("--repair", a.repair,
+                    "Mesh input: auto (winding-number solid unless the mesh is a clean closed manifold), winding, none")
+        ->check(CLI::IsMember({"auto", "winding", "none"}));
+    cmd->add_flag("--open", a.open,
+                  "Mesh input: the surface is meant to stay open: no solid, hits oriented by the (made consistent) "
+                  "face winding; rays then do not pair up");
     cmd->add_flag("-q,--quiet", a.quiet, "Print nothing but errors");
 }
 
@@ -121,6 +129,9 @@ RangeImageSet obtain_range_images(const InputArgs& a) {
     lo.mesh.trust_winding = a.trust_winding;
     lo.openscad.facets = a.openscad_facets;
     if (a.merge_tolerance) lo.mesh.merge_tolerance = *a.merge_tolerance;
+    lo.repair.mode = a.repair == "winding" ? RepairMode::Winding : a.repair == "none" ? RepairMode::None : RepairMode::Auto;
+    lo.repair.open = a.open;
+    lo.repair.winding.resolution = a.resolution.value_or(AcquisitionOptions{}.resolution);  // one voxel per pixel
     LoadedScene scene = load_scene(a.input, lo);
     AcquisitionOptions ao;
     if (scene.acquisition.views) ao.views = *scene.acquisition.views;
@@ -131,6 +142,7 @@ RangeImageSet obtain_range_images(const InputArgs& a) {
     if (a.margin) ao.margin = *a.margin;
     ao.max_hits_per_pixel = a.max_hits;
     if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
+    if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());
     if (!a.quiet && isatty(fileno(stderr))) {
         ao.progress = [](int done, int all) {
             std::fprintf(stderr, "\rrendering views %d/%d", done, all);

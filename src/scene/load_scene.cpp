@@ -39,7 +39,12 @@ LoadedScene load_scene(const std::string& path, const SceneLoadOptions& options)
             return out;
         }
         case SceneKind::Vdb: out.source = load_vdb_source(path, options.vdb); return out;
-        case SceneKind::Mesh: out.source = load_mesh_source(path, options.mesh); return out;
+        case SceneKind::Mesh: {
+            RepairedMesh repaired = make_repaired_mesh_source(read_triangle_mesh(path), options.repair, options.mesh, path);
+            out.source = std::move(repaired.source);
+            out.repair_summary = std::move(repaired.summary);
+            return out;
+        }
         case SceneKind::OpenScadCsg:
             out.source = std::make_unique<CsgSource>(read_openscad_csg(path, options.openscad), path, options.csg);
             return out;

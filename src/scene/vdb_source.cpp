@@ -184,6 +184,7 @@ public:
         description_ = d.str();
     }
 
+    void set_description(std::string d) { description_ = std::move(d); }
     Box3 bounds() const override { return bounds_; }
     std::string description() const override { return description_; }
     bool has_distance() const override { return level_set_; }
@@ -604,6 +605,48 @@ std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbS
         }
     }
     return std::make_unique<VdbSource>(path, grid, level_set, iso, inside, iso_origin);
+}
+
+std::unique_ptr<SceneSource> make_scalar_grid_source(const ScalarGridBlocks& in, const std::string& name) {
+    constexpr int kDim = ScalarGridBlocks::kBlockDim;
+    static_assert(kDim == int(FloatTree::LeafNodeType::DIM), "blocks must be FloatTree leaves");
+    if (!(in.voxel_size > 0) || !std::isfinite(in.voxel_size))
+        throw InputError(name + ": make_scalar_grid_source: voxel size must be positive, got " +
+                         format_number(in.voxel_size));
+    if (!in.origin.allFinite() || !std::isfinite(in.background) || !std::isfinite(in.iso))
+        throw InputError(name + ": make_scalar_grid_source: origin, background and iso must be finite");
+    initialize_openvdb();
+    auto aligned = [](const std::array<int32_t, 3>& o) { return o[0] % kDim == 0 && o[1] % kDim == 0 && o[2] % kDim == 0; };
+    FloatGrid::Ptr grid = FloatGrid::create(in.background);
+    openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(in.voxel_size);
+    xform->postTranslate(openvdb::Vec3d(in.origin.x(), in.origin.y(), in.origin.z()));
+    grid->setTransform(xform);
+    grid->setName("in-memory");
+    FloatTree& tree = grid->tree();
+    for (const auto& t : in.tiles) {
+        if (!aligned(t.origin) || !std::isfinite(t.value))
+            throw InputError(name + ": make_scalar_grid_source: tile at " + std::to_string(t.origin[0]) + " " +
+                             std::to_string(t.origin[1]) + " " + std::to_string(t.origin[2]) +
+                             " is not block-aligned or not finite");
+        tree.addTile(1, Coord(t.origin[0], t.origin[1], t.origin[2]), t.value, /*active=*/false);
+    }
+    for (const auto& b : in.blocks) {
+        if (!aligned(b.origin) || b.values.size() != size_t(kDim * kDim * kDim))
+            throw InputError(name + ": make_scalar_grid_source: block at " + std::to_string(b.origin[0]) + " " +
+                             std::to_string(b.origin[1]) + " " + std::to_string(b.origin[2]) +
+                             " is not block-aligned or does not hold " + std::to_string(kDim * kDim * kDim) +
+                             " values");
+        auto* leaf = tree.touchLeaf(Coord(b.origin[0], b.origin[1], b.origin[2]));
+        for (openvdb::Index n = 0; n < openvdb::Index(b.values.size()); ++n) {
+            if (!std::isfinite(b.values[n])) throw InputError(name + ": make_scalar_grid_source: a value is not finite");
+            leaf->setValueOn(n, b.values[n]);  // leaf offset (x << 6) | (y << 3) | z, as documented
+        }
+    }
+    openvdb::tools::prune(tree);  // constant blocks and tiles merge into larger tiles
+    const InsideSide inside = in.inside == InsideSide::Below ? InsideSide::Below : InsideSide::Above;
+    auto source = std::make_unique<VdbSource>(name, grid, /*level_set=*/false, in.iso, inside, "the caller");
+    if (!in.description.empty()) source->set_description(in.description);
+    return source;
 }
 
 void write_level_set_vdb(const std::function<double(const Vec3&)>& signed_distance, const Box3& bounds,

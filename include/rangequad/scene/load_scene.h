@@ -8,6 +8,7 @@
 #include "rangequad/scene/openscad.h"
 #include "rangequad/scene/scene_file.h"
 #include "rangequad/scene/vdb_source.h"
+#include "rangequad/scene/winding_source.h"
 
 namespace rangequad {
 
@@ -21,12 +22,15 @@ struct SceneLoadOptions {
     MeshSourceOptions mesh;
     CsgSourceOptions csg;
     OpenScadOptions openscad;
+    // Meshes: direct ray casting or the winding-number solid (default: auto; see winding_source.h).
+    MeshRepairOptions repair;
 };
 
 struct LoadedScene {
     std::unique_ptr<SceneSource> source;
     SceneAcquisitionSettings acquisition;  // only scene files carry settings
     std::string name;
+    std::string repair_summary;  // meshes: what analyze_mesh found and which source was built
 };
 
 // Opens `path` (or the built-in default scene when path is empty). Throws InputError for an unknown kind

@@ -2,10 +2,13 @@
 // OpenVDB grids as a scene source: FloatGrid level sets (signed distance, negative inside) and scalar grids
 // that are not distances (CT and density volumes, fog volumes) at an iso value. OpenVDB headers stay inside
 // src/scene/vdb_source.cpp.
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "rangequad/core/geometry.h"
 #include "rangequad/scene/scene_source.h"
@@ -54,6 +57,34 @@ struct VdbSourceOptions {
 // grid never crosses, a frustum transform, unintelligible "inside" metadata) or IoError (missing or unreadable
 // file), naming the file.
 std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbSourceOptions& options = {});
+
+// A scalar grid built in memory (a sampled winding number, say), handed over as dense blocks of
+// kBlockDim^3 voxels plus constant tiles of the same size; everything else holds `background`.
+struct ScalarGridBlocks {
+    static constexpr int kBlockDim = 8;  // OpenVDB's FloatTree leaf size
+    struct Block {
+        std::array<int32_t, 3> origin{};  // index of the block's first voxel; each a multiple of kBlockDim
+        std::vector<float> values;         // kBlockDim^3 values, value of (x, y, z) at ((x * 8) + y) * 8 + z
+    };
+    struct Tile {
+        std::array<int32_t, 3> origin{};  // as Block::origin
+        float value = 0.0f;
+    };
+    double voxel_size = 1.0;       // world = origin + voxel_size * index
+    Vec3 origin = Vec3::Zero();
+    float background = 0.0f;
+    std::vector<Block> blocks;     // block voxels are active; a block wins over a tile at the same origin
+    std::vector<Tile> tiles;       // inactive constant regions (each one leaf's worth)
+    double iso = 0.5;
+    InsideSide inside = InsideSide::Above;  // Above or Below (Auto means Above)
+    std::string description;       // description() of the source; empty: the vdb source's own
+};
+
+// The source of load_vdb_source (scalar grid, same ray casting, same contract) over a grid built from
+// `grid`; `name` stands for the file in messages. Throws InputError (naming `name`) for a voxel size that is
+// not positive, a block origin that is not a multiple of kBlockDim, a block without kBlockDim^3 values, a
+// value that is not finite, or an iso value the grid never crosses.
+std::unique_ptr<SceneSource> make_scalar_grid_source(const ScalarGridBlocks& grid, const std::string& name);
 
 // Samples `signed_distance` over `bounds` on a grid of `voxel_size` and writes it as an OpenVDB FloatGrid of
 // class level set (narrow band of `half_width_voxels` voxels each side, background = half width in world
