@@ -314,7 +314,7 @@ bool sees_disk(const Atlas& atlas, uint32_t i, const Vec3& p, double radius) {
     return true;
 }
 
-// Merges the singularities that several images see at one place. Image singularities closer than a few pixel
+// Merges the singularities that several images see at one place. Image singularities closer than two pixel
 // footprints form a cluster. Every image that sees the whole disk around the cluster (its extent plus a
 // margin) as interior votes with the sum of its own singularities inside that disk -- 0 if it has none --
 // and the cluster gets the index most images agree on (ties to the smaller magnitude). Images that only
@@ -325,7 +325,10 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const st
     const size_t n = s.size();
     UnionFind uf(n);
     std::vector<double> reach(n);
-    for (size_t i = 0; i < n; ++i) reach[i] = 3.0 * pixel_footprint(atlas.images[s[i].image], s[i].position);
+    // Two pixel footprints: the copies of one singularity in different images lie within about a pixel of
+    // each other, while distinct singularities can be a few pixels apart. Measured on tori of genus 2 and 3,
+    // the default scene and a box minus a sphere, 2 gets every index sum right and 3 or more merges too much.
+    for (size_t i = 0; i < n; ++i) reach[i] = 2.0 * pixel_footprint(atlas.images[s[i].image], s[i].position);
     std::vector<uint32_t> order(n);
     std::iota(order.begin(), order.end(), uint32_t(0));
     std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return s[a].position.x() < s[b].position.x(); });
