@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <set>
 
 #include <tbb/global_control.h>
 
@@ -444,6 +445,49 @@ TEST(AtlasClosure, AddsPairsWhoseOverlapsIntersectInACommonPartner) {
     EXPECT_EQ(open.stats.overlap_pairs + a.stats.closure_pairs, a.stats.overlap_pairs);
 }
 
+// The closure's first pass against a plain reference: every pair of partners of every T0, membership by a
+// linear scan, areas by the test's own clipper. The library merges sorted lists, computes the polygons
+// lazily and culls by boxes; it must find exactly these pairs (and reject exactly these candidates).
+TEST(AtlasClosure, FirstPassFindsTheSamePairsAsAPlainReference) {
+    const RangeImageSet set = render(make_sphere(1.0), 32);
+    AtlasOptions o;
+    o.epsilon_d = 0.02;  // as above: the thresholds miss pairs the closure restores
+    o.closure_passes = 0;
+    const Atlas open = build_atlas(set, o);
+    o.closure_passes = 1;
+    const Atlas closed = build_atlas(set, o);
+    std::set<std::pair<uint32_t, uint32_t>> seen;  // candidates, each judged once
+    std::vector<std::pair<uint32_t, uint32_t>> expected;
+    size_t expected_rejected = 0;
+    for (uint32_t t0 = 0; t0 < open.triangle_count(); ++t0) {
+        const uint32_t i0 = open.triangle_image[t0];
+        const auto p0 = pixel_triangle(open, t0);
+        for (uint32_t i = open.overlap_offset[t0]; i < open.overlap_offset[t0 + 1]; ++i)
+            for (uint32_t j = i + 1; j < open.overlap_offset[t0 + 1]; ++j) {
+                const uint32_t t = open.overlaps[i].other, t2 = open.overlaps[j].other;
+                if (open.triangle_image[t] == open.triangle_image[t2] || lists(open, t, t2)) continue;
+                const double area0 = intersection_area({p0[0], p0[1], p0[2]},
+                                                       {projected_triangle(open, i0, t), projected_triangle(open, i0, t2)});
+                if (!(area0 > kPositiveAreaPx) || !seen.insert({t, t2}).second) continue;
+                const auto pt = pixel_triangle(open, t), pt2 = pixel_triangle(open, t2);
+                const bool own =
+                    intersection_area({pt[0], pt[1], pt[2]}, {projected_triangle(open, open.triangle_image[t], t2)}) > kPositiveAreaPx &&
+                    intersection_area({pt2[0], pt2[1], pt2[2]}, {projected_triangle(open, open.triangle_image[t2], t)}) > kPositiveAreaPx;
+                if (own) expected.push_back({t, t2});
+                else ++expected_rejected;
+            }
+    }
+    std::sort(expected.begin(), expected.end());
+    std::vector<std::pair<uint32_t, uint32_t>> found;
+    for (uint32_t t = 0; t < closed.triangle_count(); ++t)
+        for (uint32_t k = closed.overlap_offset[t]; k < closed.overlap_offset[t + 1]; ++k)
+            if (closed.overlaps[k].from_closure && t < closed.overlaps[k].other) found.push_back({t, closed.overlaps[k].other});
+    ASSERT_GT(expected.size(), 0u);
+    EXPECT_EQ(found, expected);
+    EXPECT_EQ(closed.stats.closure_pairs, expected.size());
+    EXPECT_EQ(closed.stats.closure_rejected_zero_area, expected_rejected);
+}
+
 TEST(AtlasDeterminism, SameArraysWithOneAndTwoThreads) {
     const RangeImageSet set = render(
         make_difference({make_box(Vec3(2, 1.4, 1)), make_transform(make_sphere(0.6), translation(Vec3(0.5, 0, 0.5)))}), 24);
@@ -518,8 +562,9 @@ TEST(AtlasMeasure, DISABLED_Bracket) {
     const auto t0 = std::chrono::steady_clock::now();
     const RangeImageSet set = acquire_range_images(src, ao);
     const double acquire_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // The default, and a stricter view angle (Sec. "Size: prune before you solve" of the method notes).
-    for (const double max_view_angle : {50.0, 45.0}) {
+    // The default view angle only: ru_maxrss is the process's peak so far, so a second configuration run
+    // after the first would report the larger of the two, not its own.
+    for (const double max_view_angle : {AtlasOptions{}.max_view_angle_deg}) {
     AtlasOptions options;
     options.max_view_angle_deg = max_view_angle;
     const auto t1 = std::chrono::steady_clock::now();

@@ -14,60 +14,81 @@ namespace atlas_detail {
 
 namespace {
 
-bool lists_contain(const Atlas& atlas, uint32_t t, uint32_t other) {
-    const auto first = atlas.overlaps.begin() + atlas.overlap_offset[t];
-    const auto last = atlas.overlaps.begin() + atlas.overlap_offset[t + 1];
-    const auto it = std::lower_bound(first, last, other, [](const Overlap& o, uint32_t v) { return o.other < v; });
-    return it != last && it->other == other;
-}
-
 // Candidate pairs (T, T'), T < T', found through one common partner T0.
 struct PolygonBox {
     double u0, u1, v0, v1;
 };
 
-void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, uint32_t t0, std::vector<Polygon>& polys,
-                           std::vector<PolygonBox>& boxes, std::vector<std::array<uint32_t, 2>>& out) {
+// Per-thread buffers of closure_candidates_of, reused across T0 (no allocation per T0).
+struct ClosureScratch {
+    std::vector<Polygon> polys;
+    std::vector<PolygonBox> boxes;
+    std::vector<uint8_t> state;  // per partner of T0: 0 not yet computed, 1 polygon usable, 2 empty / degenerate
+};
+
+// Candidates through T0: partners T, T' of T0, of different images, not yet overlapping, whose overlap
+// polygons inside T0 intersect with positive area.
+//
+// The pairs are tested in order of cost. Most partners of T0 already overlap each other (a pair is
+// rediscovered from each of its ~30 common partners), so membership comes first, and it is a merge of two
+// sorted lists -- T0's partners after T against T's own list -- rather than a binary search per pair. The
+// overlap polygons inside T0 are then only computed for partners that take part in a non-overlapping pair.
+// The set of candidates is the one of the plain all-pairs loop (see the reference in the tests).
+void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, uint32_t t0, ClosureScratch& s,
+                           std::vector<std::array<uint32_t, 2>>& out) {
     const uint32_t begin = atlas.overlap_offset[t0], end = atlas.overlap_offset[t0 + 1];
     if (end - begin < 2) return;
-    // The overlap polygon of each partner inside T0, in T0's image.
+    const uint32_t n = end - begin;
+    const Overlap* list = atlas.overlaps.data() + begin;
     const ImageProjector& proj = ctx.projector[atlas.triangle_image[t0]];
     Polygon subject;
-    ccw_triangle(triangle_pixels(atlas.triangle_ref(t0)), 0.0, subject);
-    polys.resize(end - begin);
-    boxes.resize(end - begin);
-    for (uint32_t k = begin; k < end; ++k) {
-        Polygon& poly = polys[k - begin];
-        poly.n = 0;
-        std::array<Vec2, 3> px;
-        const uint32_t t = atlas.overlaps[k].other;
-        bool ok = true;
-        for (int c = 0; c < 3 && ok; ++c) ok = proj.to_pixel(atlas.triangle_corners[t][size_t(c)], px[size_t(c)]);
-        Polygon clip;
-        if (ok && ccw_triangle(px, kMinOverlapAreaPx, clip)) clip_convex(subject, clip, poly);
-        PolygonBox& b = boxes[k - begin];
-        b = {1e300, -1e300, 1e300, -1e300};
-        for (int i = 0; i < poly.n; ++i) {
-            b.u0 = std::min(b.u0, poly.p[size_t(i)].x());
-            b.u1 = std::max(b.u1, poly.p[size_t(i)].x());
-            b.v0 = std::min(b.v0, poly.p[size_t(i)].y());
-            b.v1 = std::max(b.v1, poly.p[size_t(i)].y());
+    bool have_subject = false;
+    s.polys.resize(n);
+    s.boxes.resize(n);
+    s.state.assign(n, 0);
+    // The overlap polygon of partner k inside T0, in T0's image, and its box; false if it has no area.
+    auto usable = [&](uint32_t k) {
+        if (s.state[k] == 0) {
+            if (!have_subject) {
+                ccw_triangle(triangle_pixels(atlas.triangle_ref(t0)), 0.0, subject);
+                have_subject = true;
+            }
+            Polygon& poly = s.polys[k];
+            poly.n = 0;
+            std::array<Vec2, 3> px;
+            const uint32_t t = list[k].other;
+            bool ok = true;
+            for (int c = 0; c < 3 && ok; ++c) ok = proj.to_pixel(atlas.triangle_corners[t][size_t(c)], px[size_t(c)]);
+            Polygon clip;
+            if (ok && ccw_triangle(px, kMinOverlapAreaPx, clip)) clip_convex(subject, clip, poly);
+            PolygonBox& b = s.boxes[k];
+            b = {1e300, -1e300, 1e300, -1e300};
+            for (int i = 0; i < poly.n; ++i) {
+                b.u0 = std::min(b.u0, poly.p[size_t(i)].x());
+                b.u1 = std::max(b.u1, poly.p[size_t(i)].x());
+                b.v0 = std::min(b.v0, poly.p[size_t(i)].y());
+                b.v1 = std::max(b.v1, poly.p[size_t(i)].y());
+            }
+            s.state[k] = poly.n >= 3 ? 1 : 2;
         }
-    }
+        return s.state[k] == 1;
+    };
     Polygon common;
-    for (uint32_t i = begin; i < end; ++i) {
-        const uint32_t t = atlas.overlaps[i].other;
-        const Polygon& pi = polys[i - begin];
-        if (pi.n < 3) continue;
-        for (uint32_t j = i + 1; j < end; ++j) {
-            const uint32_t t2 = atlas.overlaps[j].other;
-            if (atlas.triangle_image[t] == atlas.triangle_image[t2]) continue;
-            const Polygon& pj = polys[j - begin];
-            if (pj.n < 3) continue;
-            const PolygonBox &bi = boxes[i - begin], &bj = boxes[j - begin];
+    for (uint32_t i = 0; i + 1 < n; ++i) {
+        const uint32_t t = list[i].other;
+        const uint32_t image_t = atlas.triangle_image[t];
+        const Overlap* m = atlas.overlaps.data() + atlas.overlap_offset[t];
+        const Overlap* const m_end = atlas.overlaps.data() + atlas.overlap_offset[t + 1];
+        for (uint32_t j = i + 1; j < n; ++j) {
+            const uint32_t t2 = list[j].other;
+            while (m != m_end && m->other < t2) ++m;
+            if (m != m_end && m->other == t2) continue;  // already overlapping
+            if (atlas.triangle_image[t2] == image_t) continue;
+            if (!usable(i)) break;  // no polygon of T inside T0: no candidate with T through T0
+            if (!usable(j)) continue;
+            const PolygonBox &bi = s.boxes[i], &bj = s.boxes[j];
             if (bi.u1 <= bj.u0 || bj.u1 <= bi.u0 || bi.v1 <= bj.v0 || bj.v1 <= bi.v0) continue;
-            if (lists_contain(atlas, t, t2)) continue;
-            clip_convex(pi, pj, common);
+            clip_convex(s.polys[i], s.polys[j], common);
             if (common.n >= 3 && polygon_area(common) > kMinOverlapAreaPx) out.push_back({t, t2});  // t < t2: lists are sorted
         }
     }
@@ -90,10 +111,9 @@ void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas&
         const uint32_t blocks = uint32_t((visit.size() + block - 1) / block);
         std::vector<std::vector<std::array<uint32_t, 2>>> found(blocks);
         tbb::parallel_for(uint32_t(0), blocks, [&](uint32_t bi) {
-            std::vector<Polygon> polys;
-            std::vector<PolygonBox> boxes;
+            ClosureScratch scratch;
             for (size_t k = size_t(bi) * block; k < std::min(visit.size(), size_t(bi + 1) * block); ++k)
-                closure_candidates_of(atlas, ctx, visit[k], polys, boxes, found[bi]);
+                closure_candidates_of(atlas, ctx, visit[k], scratch, found[bi]);
         });
         std::vector<std::array<uint32_t, 2>> candidates;
         for (auto& f : found) candidates.insert(candidates.end(), f.begin(), f.end());

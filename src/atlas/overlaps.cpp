@@ -89,14 +89,22 @@ bool ccw_triangle(const std::array<Vec2, 3>& t, double min_area, Polygon& out) {
 }
 
 void clip_convex(const Polygon& subject, const Polygon& clip, Polygon& out) {
-    Polygon a = subject, b;
-    for (int e = 0; e < clip.n && a.n > 0; ++e) {
+    // Ping-pong between two buffers and copy only the live vertices: copying whole fixed-capacity polygons
+    // per edge (256 bytes each) used to cost more than the arithmetic. Same operations in the same order, so
+    // the same result bit for bit. `out` may not alias the inputs' storage here, hence the local buffers.
+    Polygon buf[2];
+    buf[0].n = subject.n;
+    for (int i = 0; i < subject.n; ++i) buf[0].p[size_t(i)] = subject.p[size_t(i)];
+    int cur = 0;
+    for (int e = 0; e < clip.n && buf[cur].n > 0; ++e) {
         const Vec2& c0 = clip.p[size_t(e)];
         const Vec2& c1 = clip.p[size_t((e + 1) % clip.n)];
+        const Polygon& a = buf[cur];
+        Polygon& b = buf[cur ^ 1];
         b.n = 0;
         for (int i = 0; i < a.n; ++i) {
             const Vec2& p = a.p[size_t(i)];
-            const Vec2& q = a.p[size_t((i + 1) % a.n)];
+            const Vec2& q = a.p[size_t(i + 1 == a.n ? 0 : i + 1)];
             const double sp = cross2(c0, c1, p), sq = cross2(c0, c1, q);
             const bool pin = sp >= 0.0, qin = sq >= 0.0;
             if (pin && b.n < Polygon::capacity) b.p[size_t(b.n++)] = p;
@@ -105,9 +113,10 @@ void clip_convex(const Polygon& subject, const Polygon& clip, Polygon& out) {
                 b.p[size_t(b.n++)] = p + t * (q - p);
             }
         }
-        a = b;
+        cur ^= 1;
     }
-    out = a;
+    out.n = buf[cur].n;
+    for (int i = 0; i < out.n; ++i) out.p[size_t(i)] = buf[cur].p[size_t(i)];
 }
 
 std::array<float, 3> barycentric_clamped(const std::array<Vec2, 3>& t, const Vec2& p) {
@@ -243,6 +252,21 @@ void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const A
         if (std::isnan(x.x()) || !vertex_box.contains(x.cast<double>())) continue;
         vok[k] = pa.to_pixel(x, vproj[k]) ? 1 : 0;
     }
+    // a's vertices projected into b, on first use (the second half of each overlap test, T_a's corners in
+    // b's image, used to project them per candidate pair: ~37 times per vertex). 0 not yet, 1 ok, 2 behind b.
+    const ImageProjector& pb_proj = ctx.projector[b];
+    std::vector<Vec2> aproj(ia.vertex_position.size());
+    std::vector<uint8_t> astate(ia.vertex_position.size(), 0);
+    auto a_in_b = [&](uint32_t ta, std::array<Vec2, 3>& out) {
+        const auto pa_px = triangle_pixels(atlas.triangle_ref(ta));
+        for (int c = 0; c < 3; ++c) {
+            const size_t k = ia.vertex_index(int(pa_px[size_t(c)].x()), int(pa_px[size_t(c)].y()));
+            if (astate[k] == 0) astate[k] = pb_proj.to_pixel(ia.vertex_position[k], aproj[k]) ? 1 : 2;
+            if (astate[k] == 2) return false;
+            out[size_t(c)] = aproj[k];
+        }
+        return true;
+    };
     const int u_lo = ia.cell_u0, u_hi = ia.cell_u0 + ia.cells_w - 1;
     const int r_lo = ia.cell_v0, r_hi = ia.cell_v0 + ia.cells_h - 1;
 
@@ -287,7 +311,8 @@ void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const A
                     // (i) positive overlap area, in both images so the relation is symmetric.
                     OwnedOverlap ea{ta, {}}, eb{tb, {}};
                     if (!measure_overlap(atlas, ctx, ta, tb, in_a, ea.overlap)) continue;
-                    if (!measure_overlap(atlas, ctx, tb, ta, eb.overlap)) continue;
+                    std::array<Vec2, 3> in_b;
+                    if (!a_in_b(ta, in_b) || !measure_overlap(atlas, ctx, tb, ta, in_b, eb.overlap)) continue;
                     result.entries.push_back(ea);
                     result.entries.push_back(eb);
                 }
