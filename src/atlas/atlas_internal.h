@@ -119,6 +119,9 @@ struct OwnedOverlap {
     Overlap overlap;
 };
 void merge_overlaps(std::vector<std::vector<OwnedOverlap>>& batches, Atlas& atlas);
+// The same for a few entries added to existing lists (the closure's): in place, moving the lists back to
+// their new offsets instead of rebuilding the arrays (which took a second copy of all overlaps).
+void insert_overlaps(std::vector<std::vector<OwnedOverlap>>& batches, Atlas& atlas);
 
 }  // namespace atlas_detail
 }  // namespace rangequad

@@ -34,12 +34,14 @@ struct ClosureScratch {
 // sorted lists -- T0's partners after T against T's own list -- rather than a binary search per pair. The
 // overlap polygons inside T0 are then only computed for partners that take part in a non-overlapping pair.
 // The set of candidates is the one of the plain all-pairs loop (see the reference in the tests).
-void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, uint32_t t0, ClosureScratch& s,
-                           std::vector<std::array<uint32_t, 2>>& out) {
+// `partner` is atlas.overlaps' `other` fields alone (4 bytes an entry instead of 36): the merges stream
+// through the lists of ~37 partners per T0, and this keeps them to a few cache lines each.
+void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, const std::vector<uint32_t>& partner,
+                           uint32_t t0, ClosureScratch& s, std::vector<std::array<uint32_t, 2>>& out) {
     const uint32_t begin = atlas.overlap_offset[t0], end = atlas.overlap_offset[t0 + 1];
     if (end - begin < 2) return;
     const uint32_t n = end - begin;
-    const Overlap* list = atlas.overlaps.data() + begin;
+    const uint32_t* list = partner.data() + begin;
     const ImageProjector& proj = ctx.projector[atlas.triangle_image[t0]];
     Polygon subject;
     bool have_subject = false;
@@ -56,7 +58,7 @@ void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, uint32_t
             Polygon& poly = s.polys[k];
             poly.n = 0;
             std::array<Vec2, 3> px;
-            const uint32_t t = list[k].other;
+            const uint32_t t = list[k];
             bool ok = true;
             for (int c = 0; c < 3 && ok; ++c) ok = proj.to_pixel(atlas.triangle_corners[t][size_t(c)], px[size_t(c)]);
             Polygon clip;
@@ -75,14 +77,14 @@ void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, uint32_t
     };
     Polygon common;
     for (uint32_t i = 0; i + 1 < n; ++i) {
-        const uint32_t t = list[i].other;
+        const uint32_t t = list[i];
         const uint32_t image_t = atlas.triangle_image[t];
-        const Overlap* m = atlas.overlaps.data() + atlas.overlap_offset[t];
-        const Overlap* const m_end = atlas.overlaps.data() + atlas.overlap_offset[t + 1];
+        const uint32_t* m = partner.data() + atlas.overlap_offset[t];
+        const uint32_t* const m_end = partner.data() + atlas.overlap_offset[t + 1];
         for (uint32_t j = i + 1; j < n; ++j) {
-            const uint32_t t2 = list[j].other;
-            while (m != m_end && m->other < t2) ++m;
-            if (m != m_end && m->other == t2) continue;  // already overlapping
+            const uint32_t t2 = list[j];
+            while (m != m_end && *m < t2) ++m;
+            if (m != m_end && *m == t2) continue;  // already overlapping
             if (atlas.triangle_image[t2] == image_t) continue;
             if (!usable(i)) break;  // no polygon of T inside T0: no candidate with T through T0
             if (!usable(j)) continue;
@@ -110,11 +112,20 @@ void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas&
         // Candidates per block of T0, gathered in block order, then sorted: deterministic.
         const uint32_t blocks = uint32_t((visit.size() + block - 1) / block);
         std::vector<std::vector<std::array<uint32_t, 2>>> found(blocks);
+        std::vector<uint32_t> partner(atlas.overlaps.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, partner.size(), 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t k = r.begin(); k != r.end(); ++k) partner[k] = atlas.overlaps[k].other;
+        });
         tbb::parallel_for(uint32_t(0), blocks, [&](uint32_t bi) {
             ClosureScratch scratch;
             for (size_t k = size_t(bi) * block; k < std::min(visit.size(), size_t(bi + 1) * block); ++k)
-                closure_candidates_of(atlas, ctx, visit[k], scratch, found[bi]);
+                closure_candidates_of(atlas, ctx, partner, visit[k], scratch, found[bi]);
+            // A pair is found through each of its common partners: deduplicate per block already, so the
+            // concatenation below stays small.
+            std::sort(found[bi].begin(), found[bi].end());
+            found[bi].erase(std::unique(found[bi].begin(), found[bi].end()), found[bi].end());
         });
+        partner = std::vector<uint32_t>();
         std::vector<std::array<uint32_t, 2>> candidates;
         for (auto& f : found) candidates.insert(candidates.end(), f.begin(), f.end());
         found.clear();
@@ -155,7 +166,7 @@ void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas&
             for (const auto& e : batch) visit.push_back(e.self);
         std::sort(visit.begin(), visit.end());
         visit.erase(std::unique(visit.begin(), visit.end()), visit.end());
-        merge_overlaps(batches, atlas);
+        insert_overlaps(batches, atlas);
     }
     atlas.stats.overlap_pairs = atlas.overlaps.size() / 2;
 }

@@ -174,7 +174,11 @@ void merge_overlaps(std::vector<std::vector<OwnedOverlap>>& batches, Atlas& atla
         for (const auto& e : batch) ++count[e.self];
     std::vector<uint32_t> offset(nt + 1, 0);
     for (size_t t = 0; t < nt; ++t) offset[t + 1] = offset[t] + count[t];
-    std::vector<Overlap> merged(offset[nt]);
+    // Room for the closure's additions (a fraction of a percent of the pairs on the scenes measured), so
+    // insert_overlaps can grow the array in place; reserved pages that are never touched cost nothing.
+    std::vector<Overlap> merged;
+    merged.reserve(size_t(offset[nt]) + size_t(offset[nt]) / 64 + 1024);
+    merged.resize(offset[nt]);
     std::vector<uint32_t> cursor(offset.begin(), offset.end() - 1);
     for (size_t t = 0; had && t < nt; ++t)
         for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) merged[cursor[t]++] = atlas.overlaps[k];
@@ -191,6 +195,38 @@ void merge_overlaps(std::vector<std::vector<OwnedOverlap>>& batches, Atlas& atla
     });
     atlas.overlap_offset = std::move(offset);
     atlas.overlaps = std::move(merged);
+}
+
+void insert_overlaps(std::vector<std::vector<OwnedOverlap>>& batches, Atlas& atlas) {
+    const size_t nt = atlas.triangle_count();
+    std::vector<uint32_t> added(nt, 0);
+    for (const auto& batch : batches)
+        for (const auto& e : batch) ++added[e.self];
+    std::vector<uint32_t> offset(nt + 1, 0);
+    for (size_t t = 0; t < nt; ++t) offset[t + 1] = offset[t] + (atlas.overlap_offset[t + 1] - atlas.overlap_offset[t]) + added[t];
+    // find_overlaps reserved some room, so this normally does not reallocate.
+    atlas.overlaps.resize(offset[nt]);
+    // New offsets are never below the old ones: moving from the last list down, each list's destination
+    // holds only lists already moved (or its own entries, which move_backward handles).
+    std::vector<uint32_t> cursor(nt);
+    for (size_t t = nt; t-- > 0;) {
+        const uint32_t b = atlas.overlap_offset[t], e = atlas.overlap_offset[t + 1];
+        if (offset[t] != b)
+            std::move_backward(atlas.overlaps.begin() + b, atlas.overlaps.begin() + e, atlas.overlaps.begin() + offset[t] + (e - b));
+        cursor[t] = offset[t] + (e - b);
+    }
+    for (auto& batch : batches) {
+        for (const auto& e : batch) atlas.overlaps[cursor[e.self]++] = e.overlap;
+        batch = std::vector<OwnedOverlap>();
+    }
+    // Only the grown lists are out of order; each holds each partner once, so the sort is deterministic.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t t = range.begin(); t != range.end(); ++t)
+            if (added[t])
+                std::sort(atlas.overlaps.begin() + offset[t], atlas.overlaps.begin() + offset[t + 1],
+                          [](const Overlap& a, const Overlap& b) { return a.other < b.other; });
+    });
+    atlas.overlap_offset = std::move(offset);
 }
 
 namespace {
