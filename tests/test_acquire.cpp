@@ -1,6 +1,8 @@
 // Acquisition against analytic truth: all hits recorded, coverage of the true surface, determinism.
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <cmath>
 #include <random>
 #include <unordered_map>
@@ -12,14 +14,9 @@
 #include "rangequad/scene/csg_source.h"
 
 using namespace rangequad;
+using rangequad::test::translation;
 
 namespace {
-
-Mat4 translation(const Vec3& t) {
-    Mat4 m = Mat4::Identity();
-    m.topRightCorner<3, 1>() = t;
-    return m;
-}
 
 // Points of a view set, hashed in cells of `cell` for nearest-neighbour queries.
 class PointGrid {

@@ -3,6 +3,8 @@
 // and the rotation cycle condition after removal.
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,16 +18,11 @@
 #include "rangequad/scene/csg_source.h"
 
 using namespace rangequad;
+using rangequad::test::translation;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-Mat4 translation(const Vec3& t) {
-    Mat4 m = Mat4::Identity();
-    m.topRightCorner<3, 1>() = t;
-    return m;
-}
 
 struct FieldRun {
     RangeImageSet set;

@@ -1,6 +1,8 @@
 // The CSG source against analytic surfaces: hits on the exact surface, normals, every crossing found.
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <cmath>
 #include <array>
 #include <random>
@@ -9,16 +11,11 @@
 #include "rangequad/scene/csg_source.h"
 
 using namespace rangequad;
+using rangequad::test::translation;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-Mat4 translation(const Vec3& t) {
-    Mat4 m = Mat4::Identity();
-    m.topRightCorner<3, 1>() = t;
-    return m;
-}
 
 // Random rays aimed at points of the box, from outside it.
 std::vector<Ray> random_rays(const Box3& box, int n, unsigned seed) {

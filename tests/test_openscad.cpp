@@ -1,6 +1,8 @@
 // OpenSCAD .csg input: the parser, the conversion against analytic answers, and the shared OpenSCAD references.
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,34 +44,8 @@ std::vector<Vec3> hits_along(const CsgSource& s, const Vec3& origin, const Vec3&
     return out;
 }
 
-struct Agreement {
-    size_t compared = 0, covered = 0, count_mismatch = 0, beyond = 0;
-    double worst = 0.0;
-};
-
-Agreement compare(const RangeImageSet& a, const RangeImageSet& b, double tolerance) {
-    Agreement out;
-    for (size_t v = 0; v < a.views.size(); ++v) {
-        const RangeView &va = a.views[v], &vb = b.views[v];
-        for (size_t p = 0; p < va.pixel_count(); ++p) {
-            const uint32_t na = va.sample_offset[p + 1] - va.sample_offset[p];
-            const uint32_t nb = vb.sample_offset[p + 1] - vb.sample_offset[p];
-            if (na == 0 && nb == 0) continue;
-            ++out.covered;
-            if (na != nb) {
-                ++out.count_mismatch;
-                continue;
-            }
-            for (uint32_t k = 0; k < na; ++k) {
-                const double d = std::abs(va.depth[va.sample_offset[p] + k] - vb.depth[vb.sample_offset[p] + k]);
-                out.worst = std::max(out.worst, d);
-                out.beyond += d > tolerance;
-                ++out.compared;
-            }
-        }
-    }
-    return out;
-}
+using test::compare_renderings;
+using Agreement = test::RenderAgreement;
 
 // Renders the .csg and a mesh through identical cameras framed on the mesh.
 Agreement against_mesh(const std::string& csg, const std::string& ply, const OpenScadOptions& o, double* diagonal) {
@@ -83,7 +59,7 @@ Agreement against_mesh(const std::string& csg, const std::string& ply, const Ope
     ao.views = 6;
     ao.frame = box;
     *diagonal = box.diagonal().norm();
-    return compare(acquire_range_images(ours, ao), acquire_range_images(*ref, ao), 0.005 * *diagonal);
+    return compare_renderings(acquire_range_images(ours, ao), acquire_range_images(*ref, ao), 0.005 * *diagonal);
 }
 
 }  // namespace
@@ -384,10 +360,10 @@ TEST_P(OpenScadReference, SmoothReadingMatchesTheDenseExport) {
     const Agreement a = against_mesh(name + ".csg", name + ".ref.ply", {}, &diag);
     std::printf("%s vs ref.ply: %zu hits compared, %.3f%% beyond 0.5%% of the diagonal, worst %.3g (%.3g%% of "
                 "diagonal), %.2f%% of %zu pixels differ in count\n",
-                name.c_str(), a.compared, 100.0 * a.beyond / std::max<size_t>(a.compared, 1), a.worst,
+                name.c_str(), a.compared, 100.0 * a.beyond() / std::max<size_t>(a.compared, 1), a.worst,
                 100 * a.worst / diag, 100.0 * a.count_mismatch / std::max<size_t>(a.covered, 1), a.covered);
     EXPECT_GT(a.compared, 3000u);
-    EXPECT_LT(double(a.beyond), 0.01 * double(a.compared));
+    EXPECT_LT(double(a.beyond()), 0.01 * double(a.compared));
     EXPECT_LT(double(a.count_mismatch), 0.03 * double(a.covered));
 }
 
@@ -402,9 +378,9 @@ TEST(OpenScadReference, FacetsOptionMatchesOpenScadsCoarseRender) {
     const Agreement without = against_mesh("torus_shell_cut.csg", "torus_shell_cut.facets.ply", {}, &diag);
     std::printf("torus_shell_cut vs facets.ply: with --openscad-facets worst %.3g%% of diagonal, %.3f%% beyond 0.5%%, "
                 "%.2f%% count mismatch; smooth: worst %.3g%%, %.3f%% beyond\n",
-                100 * with.worst / diag, 100.0 * with.beyond / with.compared, 100.0 * with.count_mismatch / with.covered,
-                100 * without.worst / diag, 100.0 * without.beyond / without.compared);
-    EXPECT_LT(double(with.beyond), 0.01 * double(with.compared));
+                100 * with.worst / diag, 100.0 * with.beyond() / with.compared, 100.0 * with.count_mismatch / with.covered,
+                100 * without.worst / diag, 100.0 * without.beyond() / without.compared);
+    EXPECT_LT(double(with.beyond()), 0.01 * double(with.compared));
     EXPECT_LT(double(with.count_mismatch), 0.03 * double(with.covered));
     EXPECT_LT(with.worst, 0.5 * without.worst);  // the facets are what makes the difference
 }

@@ -2,6 +2,8 @@
 // identical cameras, the three agree to within half a voxel (level set) and half a pixel (mesh).
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -35,37 +37,6 @@ TriangleMesh torus_mesh(double R, double r, int nu, int nv) {
     return m;
 }
 
-struct Agreement {
-    size_t compared = 0;      // hits compared
-    size_t count_mismatch = 0;  // covered pixels whose hit counts differ
-    size_t covered = 0;
-    double worst = 0.0;       // largest depth difference where counts agree
-};
-
-Agreement compare(const RangeImageSet& a, const RangeImageSet& b) {
-    Agreement out;
-    EXPECT_EQ(a.views.size(), b.views.size());
-    for (size_t v = 0; v < a.views.size(); ++v) {
-        const RangeView &va = a.views[v], &vb = b.views[v];
-        EXPECT_EQ(va.width(), vb.width());
-        EXPECT_EQ(va.height(), vb.height());
-        for (size_t p = 0; p < va.pixel_count(); ++p) {
-            const uint32_t na = va.sample_offset[p + 1] - va.sample_offset[p];
-            const uint32_t nb = vb.sample_offset[p + 1] - vb.sample_offset[p];
-            if (na == 0 && nb == 0) continue;
-            ++out.covered;
-            if (na != nb) {
-                ++out.count_mismatch;
-                continue;
-            }
-            for (uint32_t k = 0; k < na; ++k) {
-                out.worst = std::max(out.worst, double(std::abs(va.depth[va.sample_offset[p] + k] - vb.depth[vb.sample_offset[p] + k])));
-                ++out.compared;
-            }
-        }
-    }
-    return out;
-}
 
 }  // namespace
 
@@ -95,12 +66,12 @@ TEST(SourceAgreement, CsgLevelSetAndMeshOfATorusAgree) {
     const RangeImageSet from_mesh = acquire_range_images(*mesh_source, o);
     const double pixel = rep.pixel_spacing;
 
-    const Agreement level_set = compare(from_csg, from_vdb);
+    const test::RenderAgreement level_set = test::compare_renderings(from_csg, from_vdb, 0.5 * voxel);
     EXPECT_GT(level_set.compared, 50000u);
     EXPECT_LT(level_set.worst, 0.5 * voxel);
     EXPECT_LT(double(level_set.count_mismatch), 0.02 * double(level_set.covered));
 
-    const Agreement meshed = compare(from_csg, from_mesh);
+    const test::RenderAgreement meshed = test::compare_renderings(from_csg, from_mesh, 0.5 * pixel);
     EXPECT_GT(meshed.compared, 50000u);
     EXPECT_LT(meshed.worst, 0.5 * pixel);
     EXPECT_LT(double(meshed.count_mismatch), 0.02 * double(meshed.covered));

@@ -4,6 +4,8 @@
 // solids whose hits pair up and lie on the clean surface.
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -119,35 +121,8 @@ HitCheck check_hits(const RangeImageSet& set, const WindingNumber& reference, co
     return c;
 }
 
-// Per-pixel comparison of two renderings through identical cameras (as in test_source_agreement.cpp).
-struct Agreement {
-    size_t covered = 0, count_mismatch = 0, compared = 0, within = 0;
-    double worst = 0;
-};
-
-Agreement compare(const RangeImageSet& a, const RangeImageSet& b, double tolerance) {
-    Agreement out;
-    for (size_t v = 0; v < a.views.size(); ++v) {
-        const RangeView &va = a.views[v], &vb = b.views[v];
-        for (size_t p = 0; p < va.pixel_count(); ++p) {
-            const uint32_t na = va.sample_offset[p + 1] - va.sample_offset[p];
-            const uint32_t nb = vb.sample_offset[p + 1] - vb.sample_offset[p];
-            if (na == 0 && nb == 0) continue;
-            ++out.covered;
-            if (na != nb) {
-                ++out.count_mismatch;
-                continue;
-            }
-            for (uint32_t k = 0; k < na; ++k) {
-                const double d = std::abs(va.depth[va.sample_offset[p] + k] - vb.depth[vb.sample_offset[p] + k]);
-                out.worst = std::max(out.worst, d);
-                out.within += d <= tolerance;
-                ++out.compared;
-            }
-        }
-    }
-    return out;
-}
+using test::compare_renderings;
+using Agreement = test::RenderAgreement;
 
 int max_hits(const RangeImageSet& set) {
     int m = 0;
@@ -368,7 +343,7 @@ TEST(WindingNumber, BrokenSpheresRenderAsTheClosedSolid) {
         const RangeImageSet got = acquire_range_images(*source, ao, &rep);
         // Away from the holes (3-ring holes reach about 0.35 from their centre).
         const HitCheck c = check_hits(got, reference, holes, 0.45);
-        const Agreement a = compare(got, expected, voxel);
+        const Agreement a = compare_renderings(got, expected, voxel);
         std::printf("%s: %zu hits, %zu unpaired pixels, worst distance %.3g voxel (%.3g near holes), %zu of %zu "
                     "pixels differ in count, %.4f of hits within a voxel in depth\n",
                     names[int(damage)], c.hits, c.unpaired_pixels, c.worst_far / voxel, c.worst_near / voxel,
@@ -430,7 +405,7 @@ TEST(WindingNumber, TouchingCubesMergeAndInterpenetratingCubesUnite) {
         const RangeImageSet expected = acquire_range_images(expected_solid, ao);
         const auto source = make_winding_source(cubes, wo, k.name);
         const RangeImageSet got = acquire_range_images(*source, ao);
-        const Agreement a = compare(got, expected, voxel);
+        const Agreement a = compare_renderings(got, expected, voxel);
         std::printf("cubes %s: %zu of %zu pixels differ in count, worst depth %.3g voxel, %.4f within a voxel\n", k.name,
                     a.count_mismatch, a.covered, a.worst / voxel, double(a.within) / double(a.compared));
         // No internal walls (but rare sub-voxel slivers along the shared face).
@@ -467,7 +442,7 @@ TEST(WindingNumber, RealSoupAndBrokenFilesMatchTheirCleanReferences) {
         const RangeImageSet got = acquire_range_images(*repaired.source, ao, &rep);
         const RangeImageSet expected = acquire_range_images(*make_mesh_source(ref), ao);
         const RangeImageSet as_is = acquire_range_images(*make_mesh_source(broken), ao, &rep_direct);
-        const Agreement a = compare(got, expected, voxel);
+        const Agreement a = compare_renderings(got, expected, voxel);
         const HitCheck c = check_hits(got, WindingNumber(ref), {}, 0);
         std::printf("%s: %zu unpaired rays (%zu ray cast as is), %zu of %zu pixels differ in count, %.4f of hits within "
                     "a voxel in depth, worst distance to the reference %.3g voxel\n",

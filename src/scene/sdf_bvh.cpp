@@ -5,19 +5,12 @@
 #include <numeric>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/triangle_geometry.h"
 #include "rangequad/scene/sdf_solids.h"
 
 namespace rangequad {
 namespace {
 
-inline double squared_box_distance(const Box3& b, const Vec3& p) {
-    double d2 = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        const double d = std::max({b.min()[i] - p[i], p[i] - b.max()[i], 0.0});
-        d2 += d * d;
-    }
-    return d2;
-}
 
 class BvhUnion final : public SdfNode {
 public:
@@ -39,15 +32,15 @@ public:
             const Node& n = nodes_[stack[--top]];
             // Inside a child the sign is settled and the value so far is a safe step (as in make_union).
             if (best <= 0.0) break;
-            if (squared_box_distance(n.box, p) >= best * best) continue;
+            if (squared_distance_to_box(n.box, p) >= best * best) continue;
             if (n.child >= 0) {
                 const double v = children_[n.child]->evaluate(p, nullptr);
                 if (v < best) best = v, arg = n.child;
                 continue;
             }
             // Nearer box last, so it is popped first.
-            const double dl = squared_box_distance(nodes_[n.left].box, p);
-            const double dr = squared_box_distance(nodes_[n.right].box, p);
+            const double dl = squared_distance_to_box(nodes_[n.left].box, p);
+            const double dr = squared_distance_to_box(nodes_[n.right].box, p);
             if (dl < dr) stack[top++] = n.right, stack[top++] = n.left;
             else stack[top++] = n.left, stack[top++] = n.right;
         }

@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/triangle_geometry.h"
 #include "rangequad/scene/sdf.h"
 
 namespace rangequad {
@@ -14,16 +15,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Squared Euclidean distance from p to a box (0 inside); infinite boxes are handled (their far sides never
-// count). Squared, so culling tests need no square root: this runs for every child at every step.
-inline double squared_distance_to_box(const Box3& b, const Vec3& p) {
-    double d2 = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        const double d = std::max({b.min()[i] - p[i], p[i] - b.max()[i], 0.0});
-        d2 += d * d;
-    }
-    return d2;
-}
 
 bool is_bounded(const Box3& b) { return !b.isEmpty() && b.min().allFinite() && b.max().allFinite(); }
 

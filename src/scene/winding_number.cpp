@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/triangle_geometry.h"
 
 namespace rangequad {
 
@@ -18,28 +19,6 @@ namespace {
 
 constexpr double kInvFourPi = 0.079577471545947667884;  // 1 / (4 pi)
 
-// Closest point to p on triangle (a, b, c): the Voronoi-region walk of Ericson, Real-Time Collision
-// Detection, Sec. 5.1.5.
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-    if (d1 <= 0 && d2 <= 0) return a;
-    const Vec3 bp = p - b;
-    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-    if (d3 >= 0 && d4 <= d3) return b;
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-    const Vec3 cp = p - c;
-    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-    if (d6 >= 0 && d5 <= d6) return c;
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-    const double denom = va + vb + vc;
-    if (!(std::abs(denom) > 0)) return a;  // degenerate triangle
-    return a + (vb / denom) * ab + (vc / denom) * ac;
-}
 
 }  // namespace
 
@@ -178,7 +157,7 @@ double WindingNumber::Impl::distance(const Vec3& p) const {
         if (box_distance2(n) >= best2) continue;
         if (n.count > 0) {
             for (uint32_t i = n.first; i < n.first + n.count; ++i)
-                best2 = std::min(best2, (closest_on_triangle(p, corners[i][0], corners[i][1], corners[i][2]) - p).squaredNorm());
+                best2 = std::min(best2, (closest_point_on_triangle(p, corners[i][0], corners[i][1], corners[i][2]) - p).squaredNorm());
             continue;
         }
         // Nearer child last, so it is visited first.
