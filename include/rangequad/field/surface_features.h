@@ -14,7 +14,7 @@ struct SurfaceFeatureOptions {
     // Neighbourhood radius in pixels (same view, same layer, depth-continuous neighbours only).
     int radius = 2;
     // Two neighbours whose normals differ by more than this straddle a crease.
-    double crease_angle_deg = 35.0;
+    double crease_angle_deg = 50.0;
     // Neighbours farther apart in 3D than this many pixel footprints times their pixel distance are on
     // different sheets (depth discontinuity), not neighbours.
     double max_edge_stretch = 2.0;
