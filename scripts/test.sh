@@ -3,4 +3,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+# The OpenSCAD tests compare .scad input, exported through the openscad program, with OpenSCAD's own .csg:
+# install it when it is missing (best effort: without it those tests are skipped with a message).
+if ! command -v openscad >/dev/null 2>&1 && [ "$(id -u)" -eq 0 ]; then
+  echo "test: installing openscad for the OpenSCAD tests"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends openscad >/dev/null 2>&1 ||
+    echo "test: could not install openscad; its tests will be skipped"
+fi
 ctest --test-dir build --output-on-failure -j"$(nproc 2>/dev/null || echo 2)" "$@"

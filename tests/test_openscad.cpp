@@ -1,6 +1,8 @@
 // OpenSCAD .csg input: the parser, the conversion against analytic answers, and the shared OpenSCAD references.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include "test_helpers.h"
 
 #include <chrono>
@@ -348,6 +350,23 @@ TEST(OpenScadGeometry, ScadWithoutOpenScadSaysWhatToDo) {
     }
     EXPECT_EQ(scene_kind_of("a/B.SCAD"), SceneKind::OpenScad);
     EXPECT_EQ(scene_kind_of("a/b.csg"), SceneKind::OpenScadCsg);
+}
+
+// With the openscad program installed, a .scad file goes through OpenSCAD's own .csg export: the result must
+// be the tree of the shipped export of the same model, evaluated at the same points.
+TEST(OpenScadGeometry, ScadThroughOpenScadMatchesItsCsgExport) {
+    if (std::system("command -v openscad >/dev/null 2>&1") != 0) GTEST_SKIP() << "openscad is not installed";
+    for (const std::string name : {"sphere_bores", "cone_box", "torus_shell_cut"}) {
+        const SdfNodePtr from_scad = read_openscad_scad(RQ_SHARED_DATA_DIR "/csg/" + name + ".scad");
+        const SdfNodePtr from_csg = read_openscad_csg(RQ_SHARED_DATA_DIR "/csg/" + name + ".csg");
+        const Box3 b = from_csg->bounds();
+        ASSERT_TRUE(b.isApprox(from_scad->bounds(), 1e-9)) << name;
+        for (int i = 0; i < 1000; ++i) {
+            const Vec3 p = b.min() + b.sizes().cwiseProduct(Vec3(std::fmod(0.618034 * i, 1.0), std::fmod(0.414214 * i, 1.0),
+                                                                  std::fmod(0.732051 * i, 1.0)));
+            ASSERT_NEAR(from_scad->evaluate(p), from_csg->evaluate(p), 1e-9) << name << " at " << p.transpose();
+        }
+    }
 }
 
 // ---------------------------------------------------------------- against OpenSCAD's own exports
