@@ -1,6 +1,8 @@
 // The command line as a user meets it: exit codes, messages that name the file and field, no partial output.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -141,4 +143,46 @@ TEST_F(Cli, MissingFilesAndUsageErrorsExitTwo) {
     EXPECT_EQ(run("--help").code, 0);
     EXPECT_EQ(run("render --help").code, 0);
     EXPECT_EQ(files_besides({}), 0u);
+}
+
+TEST_F(Cli, FieldWritesStatsPlyAndPreview) {
+    write("box.json", R"({"root": {"type": "box", "size": [2, 2, 2]}})");
+    const CliRun r = run("field " + path("box.json") + " --resolution 24 -v -o " + path("f.ply") + " --stats " +
+                         path("f.json") + " --preview " + path("f.png"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("singularities: 8 (8 of +1/4"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("seconds: acquisition"), std::string::npos) << r.out;
+    std::ifstream in(path("f.json"));
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["singularity_index_sum"].get<double>(), 2.0);  // a box: genus 0
+    EXPECT_EQ(j["singularities"].size(), 8u);
+    EXPECT_GT(j["triangles"].get<size_t>(), 1000u);
+    EXPECT_GT(j["overlap_pairs"].get<size_t>(), 1000u);
+    EXPECT_TRUE(j["seconds"].contains("solve"));
+    size_t per_image = 0;
+    for (const auto& img : j["images"]) per_image += img["triangles"].get<size_t>();
+    EXPECT_EQ(per_image, j["triangles"].get<size_t>());
+    // The PLY declares segments and points; the PNG starts with its signature.
+    std::ifstream ply(path("f.ply"), std::ios::binary);
+    std::string header((std::istreambuf_iterator<char>(ply)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(header.rfind("ply\nformat binary_little_endian 1.0", 0), 0u);
+    EXPECT_NE(header.find("element edge"), std::string::npos);
+    std::ifstream png(path("f.png"), std::ios::binary);
+    char sig[8] = {};
+    png.read(sig, 8);
+    EXPECT_EQ(std::string(sig + 1, 3), "PNG");
+}
+
+TEST_F(Cli, FieldRejectsBadInputWithoutWriting) {
+    write("bad.json", R"({"root": {"type": "torus", "major_radius": 1}})");
+    CliRun r = run("field " + path("bad.json") + " --stats " + path("f.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("/root: field 'minor_radius' is missing"), std::string::npos) << r.err;
+    write("dirs.txt", "1 0 0\n");
+    r = run("field --resolution 16 --field-file " + path("dirs.txt") + " --stats " + path("f.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(path("dirs.txt") + ": 1 directions, but the atlas has"), std::string::npos) << r.err;
+    r = run("field --max-view-angle 120");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(files_besides({"bad.json", "dirs.txt"}), 0u);
 }
