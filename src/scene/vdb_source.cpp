@@ -168,6 +168,8 @@ public:
             bounds_.extend(to_world(index));
         }
 
+        compute_cell_signs();
+
         std::ostringstream d;
         const openvdb::Vec3d vs = grid_->voxelSize();
         d << "vdb " << path_ << ": grid '" << grid_->getName() << "' (";
@@ -212,6 +214,15 @@ private:
     RayHit make_hit(Accessor& acc, const Vec3& o, const Vec3& d, double t, bool entering,
                     const Vec3& world_dir) const;
     void build_surface_points() const;
+    void compute_cell_signs();
+
+    // For the 8^3 cells whose origin voxel lies in one leaf, bit n (the leaf offset of the origin) of `positive`
+    // / `negative`: all 8 corner values of the cell are > 0 / < 0, so walk() has nothing to solve there when the
+    // running sign is that sign.
+    struct CellSigns {
+        uint64_t positive[FloatTree::LeafNodeType::SIZE / 64];
+        uint64_t negative[FloatTree::LeafNodeType::SIZE / 64];
+    };
 
     std::string path_;
     FloatGrid::ConstPtr grid_;
@@ -227,6 +238,9 @@ private:
     Box3 bounds_;
     std::string description_;
     mutable std::atomic<size_t> rays_{0};
+    std::vector<CellSigns> cell_signs_;  // for every leaf; computed at load
+    // Index into cell_signs_ as a tile (level 1: one leaf's extent) at each leaf origin; -1 elsewhere.
+    openvdb::Int32Tree cell_signs_index_{-1};
     // Fallback of closest_point far from the surface, built on first use.
     mutable std::once_flag surface_points_once_;
     mutable std::vector<Vec3> surface_points_;
@@ -254,6 +268,37 @@ void VdbSource::fetch_corners(Accessor& acc, const Coord& c, double v[2][2][2]) 
     for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b)
             for (int e = 0; e < 2; ++e) v[a][b][e] = g(acc.getValue(c.offsetBy(a, b, e)));
+}
+
+void VdbSource::compute_cell_signs() {
+    using Leaf = FloatTree::LeafNodeType;
+    std::vector<const Leaf*> leaves;
+    for (auto it = grid_->tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
+    std::vector<CellSigns> signs(leaves.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()), [&](const tbb::blocked_range<size_t>& r) {
+        Accessor acc(grid_->tree());
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            CellSigns& s = signs[i];
+            std::fill(std::begin(s.positive), std::end(s.positive), 0);
+            std::fill(std::begin(s.negative), std::end(s.negative), 0);
+            for (openvdb::Index n = 0; n < Leaf::SIZE; ++n) {
+                double v[2][2][2];
+                fetch_corners(acc, leaves[i]->offsetToGlobalCoord(n), v);  // exactly what walk() reads
+                bool all_negative = true, all_positive = true;
+                for (int a = 0; a < 2; ++a)
+                    for (int b = 0; b < 2; ++b)
+                        for (int e = 0; e < 2; ++e) {
+                            all_negative &= v[a][b][e] < 0;
+                            all_positive &= v[a][b][e] > 0;
+                        }
+                if (all_positive) s.positive[n >> 6] |= uint64_t(1) << (n & 63);
+                if (all_negative) s.negative[n >> 6] |= uint64_t(1) << (n & 63);
+            }
+        }
+    });
+    for (size_t i = 0; i < leaves.size(); ++i)
+        cell_signs_index_.addTile(1, leaves[i]->origin(), int32_t(i), /*active=*/true);
+    cell_signs_ = std::move(signs);
 }
 
 double VdbSource::sample(Accessor& acc, const Vec3& x) const {
@@ -329,12 +374,34 @@ void VdbSource::walk(Accessor& acc, const Vec3& o, const Vec3& d, double ta, dou
     };
     double t_next[3] = {boundary_time(0), boundary_time(1), boundary_time(2)};
     double t = ta;
+    // The leaf-sized block of cells being crossed and its signs (null: no leaf there).
+    constexpr int kBlockMask = ~(int(FloatTree::LeafNodeType::DIM) - 1);
+    Coord block;
+    bool have_block = false;
+    const CellSigns* block_signs = nullptr;
+    openvdb::tree::ValueAccessor<const openvdb::Int32Tree, /*IsSafe=*/false> signs_acc(cell_signs_index_);
     while (true) {
         int axis = 0;
         if (t_next[1] < t_next[axis]) axis = 1;
         if (t_next[2] < t_next[axis]) axis = 2;
         const double t_exit = std::min(t_next[axis], tb);
+        bool skip = false;
         if (t_exit > t) {
+            const Coord cell_block(cell[0] & kBlockMask, cell[1] & kBlockMask, cell[2] & kBlockMask);
+            if (!have_block || cell_block != block) {
+                have_block = true;
+                block = cell_block;
+                const int32_t index = signs_acc.getValue(block);
+                block_signs = index >= 0 ? &cell_signs_[size_t(index)] : nullptr;
+            }
+            if (block_signs) {
+                // The test below, precomputed: every corner has the running sign, nothing to solve.
+                const openvdb::Index n = FloatTree::LeafNodeType::coordToOffset(Coord(cell[0], cell[1], cell[2]));
+                const uint64_t* same = negative ? block_signs->negative : block_signs->positive;
+                skip = (same[n >> 6] >> (n & 63)) & 1;
+            }
+        }
+        if (t_exit > t && !skip) {
             const Coord c(cell[0], cell[1], cell[2]);
             double v[2][2][2];
             fetch_corners(acc, c, v);
