@@ -59,10 +59,6 @@ public:
             const double v = c.node->evaluate(p, nullptr);
             if (v < best) best = v, arg = c.node.get();
         }
-        if (!arg) {  // every box is at least `best` = inf away: cannot happen for finite p; be safe
-            arg = children_.front().node.get();
-            best = arg->evaluate(p, nullptr);
-        }
         if (g) arg->evaluate(p, g);
         return best;
     }

@@ -270,6 +270,17 @@ void VdbSource::fetch_corners(Accessor& acc, const Coord& c, double v[2][2][2]) 
             for (int e = 0; e < 2; ++e) v[a][b][e] = g(acc.getValue(c.offsetBy(a, b, e)));
 }
 
+// Whether the 8 corner values of a cell are all > 0 or all < 0 (a zero corner is neither).
+inline void corner_signs(const double (&v)[2][2][2], bool& all_positive, bool& all_negative) {
+    all_positive = all_negative = true;
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+            for (int e = 0; e < 2; ++e) {
+                all_negative &= v[a][b][e] < 0;
+                all_positive &= v[a][b][e] > 0;
+            }
+}
+
 void VdbSource::compute_cell_signs() {
     using Leaf = FloatTree::LeafNodeType;
     std::vector<const Leaf*> leaves;
@@ -284,13 +295,8 @@ void VdbSource::compute_cell_signs() {
             for (openvdb::Index n = 0; n < Leaf::SIZE; ++n) {
                 double v[2][2][2];
                 fetch_corners(acc, leaves[i]->offsetToGlobalCoord(n), v);  // exactly what walk() reads
-                bool all_negative = true, all_positive = true;
-                for (int a = 0; a < 2; ++a)
-                    for (int b = 0; b < 2; ++b)
-                        for (int e = 0; e < 2; ++e) {
-                            all_negative &= v[a][b][e] < 0;
-                            all_positive &= v[a][b][e] > 0;
-                        }
+                bool all_negative, all_positive;
+                corner_signs(v, all_positive, all_negative);
                 if (all_positive) s.positive[n >> 6] |= uint64_t(1) << (n & 63);
                 if (all_negative) s.negative[n >> 6] |= uint64_t(1) << (n & 63);
             }
@@ -405,13 +411,8 @@ void VdbSource::walk(Accessor& acc, const Vec3& o, const Vec3& d, double ta, dou
             const Coord c(cell[0], cell[1], cell[2]);
             double v[2][2][2];
             fetch_corners(acc, c, v);
-            bool all_negative = true, all_positive = true;
-            for (int a = 0; a < 2; ++a)
-                for (int b = 0; b < 2; ++b)
-                    for (int e = 0; e < 2; ++e) {
-                        all_negative &= v[a][b][e] < 0;
-                        all_positive &= v[a][b][e] > 0;
-                    }
+            bool all_negative, all_positive;
+            corner_signs(v, all_positive, all_negative);
             // A convex combination of same-signed corners keeps the sign: nothing in this cell.
             if (!((all_positive && !negative) || (all_negative && negative))) {
                 // Cubic in s = t - t: weights (alpha + beta s) per axis, combined axis by axis.
