@@ -51,6 +51,16 @@ std::array<int, 2> Atlas::corner_pixel(uint32_t t, int c) const {
     return {f.u + corner[f.half][c][0], f.r + corner[f.half][c][1]};
 }
 
+std::array<int64_t, 6> Atlas::vertex_fan(uint32_t image, int u, int r) const {
+    // With the split above the fan, clockwise on screen (x right, y down, seen from the camera, i.e. from
+    // outside), is cell(u,r)h0, cell(u-1,r)h1, cell(u-1,r)h0, cell(u-1,r-1)h1, cell(u,r-1)h0, cell(u,r-1)h1;
+    // counter-clockwise is the reverse.
+    const std::array<int64_t, 6> cw = {triangle_at(image, u, r, 0),         triangle_at(image, u - 1, r, 1),
+                                       triangle_at(image, u - 1, r, 0),     triangle_at(image, u - 1, r - 1, 1),
+                                       triangle_at(image, u, r - 1, 0),     triangle_at(image, u, r - 1, 1)};
+    return {cw[0], cw[5], cw[4], cw[3], cw[2], cw[1]};
+}
+
 namespace {
 
 void check_options(const AtlasOptions& o) {

@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/union_find.h"
 
 namespace rangequad {
 namespace {
@@ -22,25 +23,6 @@ constexpr double kPi = 3.14159265358979323846;
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
-
-class UnionFind {
-public:
-    explicit UnionFind(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), uint32_t(0)); }
-    uint32_t find(uint32_t x) {
-        while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
-        return x;
-    }
-    bool unite(uint32_t a, uint32_t b) {
-        a = find(a), b = find(b);
-        if (a == b) return false;
-        if (a < b) std::swap(a, b);
-        parent_[a] = b;  // the smaller id is the root: deterministic
-        return true;
-    }
-
-private:
-    std::vector<uint32_t> parent_;
-};
 
 // A quarter turn of u about n.
 Vec3 quarter_turn(const Vec3& n, const Vec3& u, int k) {
@@ -227,17 +209,6 @@ std::vector<std::array<uint32_t, 3>> violated_cycles(const std::vector<FieldEdge
     return out;
 }
 
-// The six triangles around vertex (u, r) of an image, counter-clockwise about the outward normal; -1 where
-// one is missing. With the split of atlas.h the fan, clockwise on screen (x right, y down, seen from the
-// camera, i.e. from outside), is cell(u,r)h0, cell(u-1,r)h1, cell(u-1,r)h0, cell(u-1,r-1)h1, cell(u,r-1)h0,
-// cell(u,r-1)h1; counter-clockwise is the reverse.
-std::array<int64_t, 6> vertex_fan(const Atlas& atlas, uint32_t image, int u, int r) {
-    const std::array<int64_t, 6> cw = {atlas.triangle_at(image, u, r, 0),         atlas.triangle_at(image, u - 1, r, 1),
-                                       atlas.triangle_at(image, u - 1, r, 0),     atlas.triangle_at(image, u - 1, r - 1, 1),
-                                       atlas.triangle_at(image, u, r - 1, 0),     atlas.triangle_at(image, u, r - 1, 1)};
-    return {cw[0], cw[5], cw[4], cw[3], cw[2], cw[1]};
-}
-
 double corner_angle(const Vec3& p, const Vec3& a, const Vec3& b) {
     const Vec3 x = a - p, y = b - p;
     return std::atan2(x.cross(y).norm(), x.dot(y));
@@ -250,7 +221,7 @@ std::vector<ImageSingularity> find_image_singularities(const Atlas& atlas, const
         const AtlasImage& img = atlas.images[i];
         for (int r = img.cell_v0 + 1; r < img.cell_v0 + img.cells_h; ++r)
             for (int uu = img.cell_u0 + 1; uu < img.cell_u0 + img.cells_w; ++uu) {
-                const auto fan = vertex_fan(atlas, uint32_t(i), uu, r);
+                const auto fan = atlas.vertex_fan(uint32_t(i), uu, r);
                 // Removed triangles still carry the field: the index is a property of the field, and the
                 // triangles removed for cycle violations are exactly those around singularities.
                 bool full = true;
@@ -306,7 +277,7 @@ bool sees_disk(const Atlas& atlas, uint32_t i, const Vec3& p, double radius) {
             if ((pu - cu) * (pu - cu) + (pv - cv) * (pv - cv) > reach * reach) continue;
             if (pu <= img.cell_u0 || pv <= img.cell_v0 || pu >= img.cell_u0 + img.cells_w || pv >= img.cell_v0 + img.cells_h)
                 return false;
-            for (int64_t t : vertex_fan(atlas, i, pu, pv))
+            for (int64_t t : atlas.vertex_fan(i, pu, pv))
                 if (t < 0) return false;
             const Vec3 q = img.vertex_position[img.vertex_index(pu, pv)].cast<double>();
             if ((q - p).norm() > 2.0 * radius + 2.0 * footprint) return false;  // another sheet

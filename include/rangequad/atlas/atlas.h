@@ -145,6 +145,9 @@ struct Atlas {
     std::array<int64_t, 3> edge_neighbors(uint32_t t) const;
     // The grid pixel (u, r) of corner c of triangle t.
     std::array<int, 2> corner_pixel(uint32_t t, int c) const;
+    // The six triangles of image `image` around its vertex (u, r), counter-clockwise about the outward
+    // normal (consecutive entries share an edge, the last and the first too); -1 where one is missing.
+    std::array<int64_t, 6> vertex_fan(uint32_t image, int u, int r) const;
 };
 
 // Builds the atlas of every range image of `set`. Deterministic (independent of the thread count).
