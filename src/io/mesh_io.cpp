@@ -1,40 +1,29 @@
-// Extension dispatch for the mesh readers, and the PLY writer.
+// Extension dispatch for the triangle mesh readers (polygons fan-triangulated), and the PLY writer.
 #include "rangequad/io/mesh_io.h"
 
-#include <algorithm>
-#include <cctype>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-
 #include "mesh_parse.h"
-#include "rangequad/core/atomic_file.h"
 #include "rangequad/core/error.h"
 
 namespace rangequad {
 
 namespace {
 
-std::string lower_extension(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    return ext;
-}
-
-void put_le32(std::string& out, uint32_t v) {
-    for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFFu));
-}
-
-void put_float_le(std::string& out, float f) {
-    uint32_t u;
-    std::memcpy(&u, &f, sizeof u);
-    put_le32(out, u);
+// Polygon (v0, v1, ..., vn-1) becomes the fan (v0, vi, vi+1).
+TriangleMesh fan_triangulate(PolyMesh&& poly) {
+    TriangleMesh mesh;
+    mesh.vertices = std::move(poly.positions);
+    mesh.triangles.reserve(poly.face_vertices.size() - 2 * poly.face_count());
+    for (size_t f = 0; f < poly.face_count(); ++f) {
+        const uint32_t* c = poly.face(f);
+        for (uint32_t i = 1; i + 1 < poly.face_size(f); ++i) mesh.triangles.push_back({c[0], c[i], c[i + 1]});
+    }
+    return mesh;
 }
 
 }  // namespace
 
 bool is_mesh_path(const std::string& path) {
-    const std::string ext = lower_extension(path);
+    const std::string ext = mesh_io_detail::lower_extension(path);
     return ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off";
 }
 
@@ -44,13 +33,14 @@ TriangleMesh read_triangle_mesh(const std::string& path) {
     if (!is_mesh_path(path))
         throw InputError(path + ": unknown mesh format '" + ext + "' (expected .obj, .ply, .stl or .off)");
     const std::string bytes = read_file_bytes(path);
-    if (ext == ".obj") return read_obj(path, bytes);
-    if (ext == ".ply") return read_ply(path, bytes);
-    if (ext == ".stl") return read_stl(path, bytes);
-    return read_off(path, bytes);
+    if (ext == ".obj") return fan_triangulate(read_obj(path, bytes));
+    if (ext == ".ply") return fan_triangulate(read_ply(path, bytes));
+    if (ext == ".stl") return fan_triangulate(read_stl(path, bytes));
+    return fan_triangulate(read_off(path, bytes));
 }
 
 void write_triangle_mesh_ply(const TriangleMesh& mesh, const std::string& path) {
+    using namespace mesh_io_detail;
     const size_t nv = mesh.vertices.size();
     for (size_t f = 0; f < mesh.triangles.size(); ++f)
         for (uint32_t v : mesh.triangles[f])
@@ -73,13 +63,7 @@ void write_triangle_mesh_ply(const TriangleMesh& mesh, const std::string& path) 
         out.push_back(static_cast<char>(3));
         for (uint32_t v : t) put_le32(out, v);
     }
-    write_file_atomically(path, [&](const std::string& temp) {
-        std::ofstream file(temp, std::ios::binary | std::ios::trunc);
-        if (!file) throw IoError(path + ": cannot write the file (cannot create " + temp + ")");
-        file.write(out.data(), static_cast<std::streamsize>(out.size()));
-        file.close();
-        if (!file) throw IoError(path + ": cannot write the file (write failed)");
-    });
+    write_file_bytes(path, out);
 }
 
 }  // namespace rangequad

@@ -1,6 +1,6 @@
 // OFF (Object File Format): optional header "OFF" (also COFF, NOFF, CNOFF, STOFF, ... : per-vertex extras are
 // ignored), then "nv nf ne", nv vertex lines, nf face lines "n i0 ... in-1 [colour]". '#' starts a comment.
-// 0-based indices; polygons fan-triangulated.
+// 0-based indices; polygons kept as they are.
 #include <string>
 
 #include "mesh_parse.h"
@@ -22,8 +22,8 @@ bool is_off_keyword(std::string_view token, bool& four_d, bool& n_dim) {
 
 }  // namespace
 
-TriangleMesh read_off(const std::string& path, const std::string& bytes) {
-    TriangleMesh mesh;
+PolyMesh read_off(const std::string& path, const std::string& bytes) {
+    PolyMesh mesh;
     LineReader lines(bytes);
     std::string_view line;
     std::vector<std::string_view> tokens;
@@ -64,7 +64,7 @@ TriangleMesh read_off(const std::string& path, const std::string& bytes) {
     const size_t header_line = lines.line_number();
 
     // Counts are not trusted for reservation beyond what the file could hold (a header lie).
-    mesh.vertices.reserve(std::min<size_t>(static_cast<size_t>(nv), bytes.size() / 6));
+    mesh.positions.reserve(std::min<size_t>(static_cast<size_t>(nv), bytes.size() / 6));
     for (long long v = 0; v < nv; ++v) {
         if (!next_tokens())
             throw_at_line(path, lines.line_number(),
@@ -72,10 +72,10 @@ TriangleMesh read_off(const std::string& path, const std::string& bytes) {
                               " vertices declared on line " + std::to_string(header_line));
         const size_t ln = lines.line_number();
         if (tokens.size() < 3) throw_at_line(path, ln, "a vertex needs 3 coordinates");
-        mesh.vertices.emplace_back(parse_coordinate(path, ln, tokens[0]), parse_coordinate(path, ln, tokens[1]),
+        mesh.positions.emplace_back(parse_coordinate(path, ln, tokens[0]), parse_coordinate(path, ln, tokens[1]),
                                    parse_coordinate(path, ln, tokens[2]));
     }
-    mesh.triangles.reserve(std::min<size_t>(static_cast<size_t>(nf), bytes.size() / 8));
+    mesh.face_offsets.reserve(std::min<size_t>(static_cast<size_t>(nf), bytes.size() / 8) + 1);
     std::vector<uint32_t> corners;
     for (long long f = 0; f < nf; ++f) {
         if (!next_tokens())
@@ -99,7 +99,7 @@ TriangleMesh read_off(const std::string& path, const std::string& bytes) {
                                             std::to_string(nv) + " vertices)");
             corners.push_back(static_cast<uint32_t>(index));
         }
-        add_fan(mesh, corners);
+        mesh.add_face(corners.begin(), corners.end());
         // Anything after the n indices is a face colour: ignored.
     }
     return mesh;

@@ -1,11 +1,15 @@
 #include "mesh_parse.h"
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
+
+#include "rangequad/core/atomic_file.h"
 
 namespace rangequad::mesh_io_detail {
 
@@ -23,6 +27,39 @@ std::string read_file_bytes(const std::string& path) {
     bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     if (in.bad()) throw IoError(path + ": cannot read (I/O error)");
     return bytes;
+}
+
+void write_file_bytes(const std::string& path, const std::string& bytes) {
+    write_file_atomically(path, [&](const std::string& temp) {
+        std::ofstream file(temp, std::ios::binary | std::ios::trunc);
+        if (!file) throw IoError(path + ": cannot write the file (cannot create " + temp + ")");
+        file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+        file.close();
+        if (!file) throw IoError(path + ": cannot write the file (write failed)");
+    });
+}
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+void put_le32(std::string& out, uint32_t v) {
+    for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFFu));
+}
+
+void put_float_le(std::string& out, float f) {
+    uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    put_le32(out, u);
+}
+
+void put_double_le(std::string& out, double d) {
+    uint64_t u;
+    std::memcpy(&u, &d, sizeof u);
+    put_le32(out, static_cast<uint32_t>(u & 0xFFFFFFFFu));
+    put_le32(out, static_cast<uint32_t>(u >> 32));
 }
 
 void throw_at_line(const std::string& path, size_t line, const std::string& what) {
@@ -85,13 +122,20 @@ double parse_coordinate(const std::string& path, size_t line, std::string_view t
     return value;
 }
 
-void add_fan(TriangleMesh& mesh, const std::vector<uint32_t>& corners) {
-    for (size_t i = 1; i + 1 < corners.size(); ++i) mesh.triangles.push_back({corners[0], corners[i], corners[i + 1]});
+bool TokenReader::next(std::string_view& token) {
+    while (next_token_ >= tokens_.size()) {
+        std::string_view line;
+        if (!lines_.next(line)) return false;
+        split_tokens(line, tokens_);
+        next_token_ = 0;
+    }
+    token = tokens_[next_token_++];
+    return true;
 }
 
-VertexWelder::VertexWelder(TriangleMesh& mesh, size_t expected_vertices) : mesh_(mesh) {
+VertexWelder::VertexWelder(std::vector<Vec3>& positions, size_t expected_vertices) : positions_(positions) {
     index_.reserve(expected_vertices);
-    mesh_.vertices.reserve(mesh_.vertices.size() + expected_vertices);
+    positions_.reserve(positions_.size() + expected_vertices);
 }
 
 size_t VertexWelder::KeyHash::operator()(const Key& k) const {
@@ -109,8 +153,8 @@ size_t VertexWelder::KeyHash::operator()(const Key& k) const {
 uint32_t VertexWelder::add(const Vec3& p) {
     // Adding 0.0 turns -0 into +0 so that both hash alike (they already compare equal).
     const Key key{p.x() + 0.0, p.y() + 0.0, p.z() + 0.0};
-    const auto [it, inserted] = index_.emplace(key, static_cast<uint32_t>(mesh_.vertices.size()));
-    if (inserted) mesh_.vertices.push_back(p);
+    const auto [it, inserted] = index_.emplace(key, static_cast<uint32_t>(positions_.size()));
+    if (inserted) positions_.push_back(p);
     return it->second;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
-// Internal to src/io: helpers shared by the mesh format readers (file bytes, line-numbered text, number
-// parsing, fan triangulation, exact vertex welding) and the per-format entry points mesh_io.cpp dispatches to.
+// Internal to src/io: helpers shared by the mesh format readers (file bytes, line-numbered text and tokens,
+// number parsing, exact vertex welding) and the per-format entry points that mesh_io.cpp (triangles, for scene
+// input) and poly_mesh_io.cpp (polygons as they are, for `check`) dispatch to.
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -8,18 +9,32 @@
 #include <vector>
 
 #include "rangequad/core/error.h"
-#include "rangequad/core/triangle_mesh.h"
+#include "rangequad/core/poly_mesh.h"
 
 namespace rangequad::mesh_io_detail {
 
-// Per-format readers. `bytes` is the whole file; `path` only names it in messages.
-TriangleMesh read_obj(const std::string& path, const std::string& bytes);
-TriangleMesh read_ply(const std::string& path, const std::string& bytes);
-TriangleMesh read_stl(const std::string& path, const std::string& bytes);
-TriangleMesh read_off(const std::string& path, const std::string& bytes);
+// Per-format readers: polygons kept as the file lists them (at least 3 corners each, indices checked).
+// `bytes` is the whole file; `path` only names it in messages. OBJ (vt, when every vertex has one texture
+// coordinate throughout) and PLY (vertex properties u, v or s, t) fill PolyMesh::uv; the others leave it empty.
+PolyMesh read_obj(const std::string& path, const std::string& bytes);
+PolyMesh read_ply(const std::string& path, const std::string& bytes);
+PolyMesh read_stl(const std::string& path, const std::string& bytes);
+PolyMesh read_off(const std::string& path, const std::string& bytes);
+// Gmsh MSH 2.2 and 4.1 ASCII: triangles and quads (corner nodes of higher-order ones); points and lines ignored.
+PolyMesh read_msh(const std::string& path, const std::string& bytes);
 
 // The whole file. Throws IoError "PATH: no such file" / "PATH: cannot read ...".
 std::string read_file_bytes(const std::string& path);
+// Writes `bytes` to `path` atomically (core/atomic_file.h). Throws IoError naming `path`.
+void write_file_bytes(const std::string& path, const std::string& bytes);
+
+// The extension of `path` in lower case, with its dot (".obj"); empty if none.
+std::string lower_extension(const std::string& path);
+
+// Little-endian binary output.
+void put_le32(std::string& out, uint32_t v);
+void put_float_le(std::string& out, float f);
+void put_double_le(std::string& out, double d);
 
 // InputError "PATH: line N: WHAT".
 [[noreturn]] void throw_at_line(const std::string& path, size_t line, const std::string& what);
@@ -54,13 +69,26 @@ bool parse_int(std::string_view token, long long& value);
 // A finite coordinate or InputError at `line` naming the token.
 double parse_coordinate(const std::string& path, size_t line, std::string_view token);
 
-// Appends polygon (v0, v1, ..., vn-1) as the fan (v0, vi, vi+1). Precondition: at least 3 corners.
-void add_fan(TriangleMesh& mesh, const std::vector<uint32_t>& corners);
+// Whitespace-separated tokens over many lines, each knowing its line (for bodies where line breaks do not
+// matter: ASCII PLY, MSH sections).
+class TokenReader {
+public:
+    TokenReader(std::string_view text, size_t first_line = 1) : lines_(text, first_line) {}
+    // The next token; false at the end of the text.
+    bool next(std::string_view& token);
+    // Line of the token last returned (or of the last line read).
+    size_t line_number() const { return lines_.line_number(); }
+
+private:
+    LineReader lines_;
+    std::vector<std::string_view> tokens_;
+    size_t next_token_ = 0;
+};
 
 // Shares exactly equal positions (-0 and +0 are equal): STL stores every triangle's corners separately.
 class VertexWelder {
 public:
-    explicit VertexWelder(TriangleMesh& mesh, size_t expected_vertices = 0);
+    explicit VertexWelder(std::vector<Vec3>& positions, size_t expected_vertices = 0);
     uint32_t add(const Vec3& p);
 
 private:
@@ -71,7 +99,7 @@ private:
     struct KeyHash {
         size_t operator()(const Key& k) const;
     };
-    TriangleMesh& mesh_;
+    std::vector<Vec3>& positions_;
     std::unordered_map<Key, uint32_t, KeyHash> index_;
 };
 

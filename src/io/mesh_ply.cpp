@@ -1,6 +1,7 @@
 // PLY: ascii, binary_little_endian and binary_big_endian. The element "vertex" gives x y z (any scalar
-// type); the element "face" gives the list "vertex_indices" (or "vertex_index") of any count and index types,
-// fan-triangulated. Every other property and element is skipped by its declared type.
+// type) and, when it has both, uv from u v (or s t, texture_u texture_v); the element "face" gives the list
+// "vertex_indices" (or "vertex_index") of any count and index types. Every other property and element is
+// skipped by its declared type.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -94,37 +95,38 @@ private:
 class AsciiValues {
 public:
     AsciiValues(const std::string& path, const std::string& bytes, size_t offset, size_t first_line)
-        : path_(path), lines_(std::string_view(bytes).substr(offset), first_line) {}
+        : path_(path), tokens_(std::string_view(bytes).substr(offset), first_line) {}
 
     double next(Type, const std::string& element, size_t index, size_t count) {
-        while (next_token_ >= tokens_.size()) {
-            std::string_view line;
-            if (!lines_.next(line))
-                throw IoError(path_ + ": truncated (the file ends in " + element + " " + std::to_string(index) +
-                              " of the " + std::to_string(count) + " the header declares)");
-            split_tokens(line, tokens_);
-            next_token_ = 0;
-        }
-        const std::string_view token = tokens_[next_token_++];
+        std::string_view token;
+        if (!tokens_.next(token))
+            throw IoError(path_ + ": truncated (the file ends in " + element + " " + std::to_string(index) +
+                          " of the " + std::to_string(count) + " the header declares)");
         double value = 0.0;
         if (!parse_double(token, value))
-            throw_at_line(path_, lines_.line_number(), "'" + std::string(token) + "' is not a number");
+            throw_at_line(path_, tokens_.line_number(), "'" + std::string(token) + "' is not a number");
         return value;
     }
     [[noreturn]] void fail(const std::string&, size_t, const std::string& what) const {
-        throw_at_line(path_, lines_.line_number(), what);
+        throw_at_line(path_, tokens_.line_number(), what);
     }
 
 private:
     const std::string& path_;
-    LineReader lines_;
-    std::vector<std::string_view> tokens_;
-    size_t next_token_ = 0;
+    TokenReader tokens_;
 };
 
+// Index of the scalar property named one of `names` (first found), or -1.
+int find_scalar(const Element& e, std::initializer_list<const char*> names) {
+    for (const char* name : names)
+        for (size_t p = 0; p < e.properties.size(); ++p)
+            if (!e.properties[p].is_list && e.properties[p].name == name) return static_cast<int>(p);
+    return -1;
+}
+
 template <class Values>
-TriangleMesh read_body(const std::vector<Element>& elements, Values& values, size_t file_size) {
-    TriangleMesh mesh;
+PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t file_size) {
+    PolyMesh mesh;
     size_t vertex_count = 0;
     for (const Element& e : elements)
         if (e.name == "vertex") vertex_count = e.count;
@@ -132,23 +134,28 @@ TriangleMesh read_body(const std::vector<Element>& elements, Values& values, siz
     for (const Element& e : elements) {
         const bool is_vertex = e.name == "vertex";
         const bool is_face = e.name == "face";
-        int xyz[3] = {-1, -1, -1};
+        // x y z, then u v when both are there.
+        int wanted[5] = {-1, -1, -1, -1, -1};
         int indices = -1;
+        if (is_vertex) {
+            wanted[0] = find_scalar(e, {"x"});
+            wanted[1] = find_scalar(e, {"y"});
+            wanted[2] = find_scalar(e, {"z"});
+            wanted[3] = find_scalar(e, {"u", "s", "texture_u"});
+            wanted[4] = find_scalar(e, {"v", "t", "texture_v"});
+            if (wanted[3] < 0 || wanted[4] < 0) wanted[3] = wanted[4] = -1;
+        }
         for (size_t p = 0; p < e.properties.size(); ++p) {
             const Property& prop = e.properties[p];
-            if (is_vertex && !prop.is_list) {
-                if (prop.name == "x") xyz[0] = static_cast<int>(p);
-                if (prop.name == "y") xyz[1] = static_cast<int>(p);
-                if (prop.name == "z") xyz[2] = static_cast<int>(p);
-            }
             if (is_face && prop.is_list && (prop.name == "vertex_indices" || prop.name == "vertex_index"))
                 indices = static_cast<int>(p);
         }
         // Reserve no more than the file could hold, whatever the header claims.
-        if (is_vertex) mesh.vertices.reserve(std::min(e.count, file_size / 3));
-        if (is_face) mesh.triangles.reserve(std::min(e.count, file_size / 4));
+        if (is_vertex) mesh.positions.reserve(std::min(e.count, file_size / 3));
+        if (is_vertex && wanted[3] >= 0) mesh.uv.reserve(std::min(e.count, file_size / 5));
+        if (is_face) mesh.face_offsets.reserve(std::min(e.count, file_size / 4) + 1);
         for (size_t i = 0; i < e.count; ++i) {
-            double coords[3] = {0.0, 0.0, 0.0};
+            double coords[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
             for (size_t p = 0; p < e.properties.size(); ++p) {
                 const Property& prop = e.properties[p];
                 const bool keep_list = static_cast<int>(p) == indices;
@@ -174,17 +181,20 @@ TriangleMesh read_body(const std::vector<Element>& elements, Values& values, siz
                                                        std::to_string(vertex_count) + " vertices)");
                         corners.push_back(static_cast<uint32_t>(v));
                     }
-                    if (keep_list) add_fan(mesh, corners);
+                    if (keep_list) mesh.add_face(corners.begin(), corners.end());
                 } else {
                     const double v = values.next(prop.type, e.name, i, e.count);
-                    for (int a = 0; a < 3; ++a)
-                        if (static_cast<int>(p) == xyz[a]) {
+                    for (int a = 0; a < 5; ++a)
+                        if (static_cast<int>(p) == wanted[a]) {
                             if (!std::isfinite(v)) values.fail(e.name, i, "a vertex coordinate is not finite");
                             coords[a] = v;
                         }
                 }
             }
-            if (is_vertex) mesh.vertices.emplace_back(coords[0], coords[1], coords[2]);
+            if (is_vertex) {
+                mesh.positions.emplace_back(coords[0], coords[1], coords[2]);
+                if (wanted[3] >= 0) mesh.uv.emplace_back(coords[3], coords[4]);
+            }
         }
     }
     return mesh;
@@ -192,7 +202,7 @@ TriangleMesh read_body(const std::vector<Element>& elements, Values& values, siz
 
 }  // namespace
 
-TriangleMesh read_ply(const std::string& path, const std::string& bytes) {
+PolyMesh read_ply(const std::string& path, const std::string& bytes) {
     LineReader lines(bytes);
     std::string_view line;
     std::vector<std::string_view> tokens;

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <array>
 #include <string>
 
 #include "mesh_parse.h"
@@ -29,7 +30,7 @@ bool begins_with_solid(const std::string& bytes) {
     return bytes.compare(i, 5, "solid") == 0;
 }
 
-TriangleMesh read_binary_stl(const std::string& path, const std::string& bytes, uint32_t count) {
+PolyMesh read_binary_stl(const std::string& path, const std::string& bytes, uint32_t count) {
     const size_t expected = size_t(50) * count;
     const size_t found = bytes.size() - 84;
     if (found < expected)
@@ -39,9 +40,10 @@ TriangleMesh read_binary_stl(const std::string& path, const std::string& bytes, 
         throw InputError(path + ": the header declares " + std::to_string(count) + " triangles (" +
                          std::to_string(expected) + " bytes) but " + std::to_string(found) +
                          " bytes of triangle data follow it");
-    TriangleMesh mesh;
-    mesh.triangles.reserve(count);
-    VertexWelder welder(mesh, count / 2 + 3);
+    PolyMesh mesh;
+    mesh.face_offsets.reserve(size_t(count) + 1);
+    mesh.face_vertices.reserve(size_t(3) * count);
+    VertexWelder welder(mesh.positions, count / 2 + 3);
     const auto* data = reinterpret_cast<const unsigned char*>(bytes.data()) + 84;
     for (uint32_t f = 0; f < count; ++f) {
         const unsigned char* record = data + size_t(50) * f;  // normal (12), 3 corners (36), attribute (2)
@@ -52,14 +54,14 @@ TriangleMesh read_binary_stl(const std::string& path, const std::string& bytes, 
             if (!p.allFinite()) throw_at_element(path, "face", f, "a vertex coordinate is not finite");
             tri[c] = welder.add(p);
         }
-        mesh.triangles.push_back(tri);
+        mesh.add_face(tri.begin(), tri.end());
     }
     return mesh;
 }
 
-TriangleMesh read_ascii_stl(const std::string& path, const std::string& bytes) {
-    TriangleMesh mesh;
-    VertexWelder welder(mesh, bytes.size() / 250);
+PolyMesh read_ascii_stl(const std::string& path, const std::string& bytes) {
+    PolyMesh mesh;
+    VertexWelder welder(mesh.positions, bytes.size() / 250);
     LineReader lines(bytes);
     std::string_view line;
     std::vector<std::string_view> tokens;
@@ -87,7 +89,7 @@ TriangleMesh read_ascii_stl(const std::string& path, const std::string& bytes) {
             if (corners.size() < 3)
                 throw_at_line(path, ln, "the facet begun on line " + std::to_string(facet_line) + " has " +
                                             std::to_string(corners.size()) + " vertices (3 needed)");
-            add_fan(mesh, corners);
+            mesh.add_face(corners.begin(), corners.end());
             in_facet = false;
         } else if (key == "solid" || key == "endsolid" || key == "outer" || key == "endloop") {
             // Structure only; several solids in one file are read as one mesh.
@@ -102,7 +104,7 @@ TriangleMesh read_ascii_stl(const std::string& path, const std::string& bytes) {
 
 }  // namespace
 
-TriangleMesh read_stl(const std::string& path, const std::string& bytes) {
+PolyMesh read_stl(const std::string& path, const std::string& bytes) {
     if (bytes.size() >= 84) {
         const uint32_t count = get_le32(reinterpret_cast<const unsigned char*>(bytes.data()) + 80);
         if (bytes.size() - 84 == size_t(50) * count) return read_binary_stl(path, bytes, count);
