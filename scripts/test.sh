@@ -10,4 +10,10 @@ if ! command -v openscad >/dev/null 2>&1 && [ "$(id -u)" -eq 0 ]; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends openscad >/dev/null 2>&1 ||
     echo "test: could not install openscad; its tests will be skipped"
 fi
+# The mesh output tests open the written .msh files with Gmsh: install it when missing (best effort, as above).
+if ! command -v gmsh >/dev/null 2>&1 && [ "$(id -u)" -eq 0 ]; then
+  echo "test: installing gmsh for the MSH output tests"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends gmsh >/dev/null 2>&1 ||
+    echo "test: could not install gmsh; its test will be skipped"
+fi
 ctest --test-dir build --output-on-failure -j"$(nproc 2>/dev/null || echo 2)" "$@"

@@ -1,8 +1,10 @@
 // Gmsh MSH, ASCII versions 2.x and 4.1: the nodes, and the surface elements as polygons (triangles and
 // quads; the corner nodes of second-order ones). Points and lines are skipped; volume elements too, but a
 // file with volume elements and no surface element is refused (check reads surfaces). Node tags may be
-// sparse and in any order; vertices are numbered in the order the nodes are listed. Other sections
+// sparse and in any order; vertices are numbered in the order of their tags (so a file whose tags are
+// 1..N gives vertex i the node tag i + 1, as write_poly_mesh writes them). Other sections
 // ($PhysicalNames, $Entities, $NodeData, ...) are skipped.
+#include <algorithm>
 #include <string>
 #include <unordered_map>
 
@@ -66,6 +68,7 @@ public:
             if (token == "$Nodes") {
                 if (have_nodes) throw_at_line(path_, line(), "a second $Nodes section");
                 version_ == 2 ? read_nodes_2() : read_nodes_4();
+                order_nodes_by_tag();
                 have_nodes = true;
                 expect_end("$Nodes");
             } else if (token == "$Elements") {
@@ -127,7 +130,10 @@ private:
     }
     Vec3 coordinates() {
         Vec3 p;
-        for (int a = 0; a < 3; ++a) p[a] = parse_coordinate(path_, line(), word("$Nodes"));
+        for (int a = 0; a < 3; ++a) {
+            const std::string_view token = word("$Nodes");  // before line(): it may start a new line
+            p[a] = parse_coordinate(path_, line(), token);
+        }
         return p;
     }
 
@@ -135,7 +141,8 @@ private:
         const size_t n = count("$Nodes", "node count");
         reserve_nodes(n);
         for (size_t i = 0; i < n; ++i) {
-            add_node(integer("$Nodes", "node tag"), line());
+            const long long tag = integer("$Nodes", "node tag");
+            add_node(tag, line());
             mesh_.positions.back() = coordinates();
         }
     }
@@ -151,12 +158,28 @@ private:
             const size_t n = count("$Nodes", "node count of a block");
             if (dim < 0 || dim > 3) throw_at_line(path_, line(), "entity dimension " + std::to_string(dim) + " is not 0-3");
             const size_t first = mesh_.positions.size();
-            for (size_t i = 0; i < n; ++i) add_node(integer("$Nodes", "node tag"), line());
+            for (size_t i = 0; i < n; ++i) {
+                const long long tag = integer("$Nodes", "node tag");
+                add_node(tag, line());
+            }
             for (size_t i = 0; i < n; ++i) {
                 mesh_.positions[first + i] = coordinates();
                 for (long long k = 0; parametric != 0 && k < dim && k < 3; ++k) word("$Nodes");  // u [v [w]]
             }
         }
+    }
+    void order_nodes_by_tag() {
+        std::vector<std::pair<long long, uint32_t>> tags(node_index_.begin(), node_index_.end());
+        std::sort(tags.begin(), tags.end());
+        bool in_order = true;
+        for (size_t k = 0; k < tags.size() && in_order; ++k) in_order = tags[k].second == k;
+        if (in_order) return;
+        std::vector<Vec3> positions(tags.size());
+        for (size_t k = 0; k < tags.size(); ++k) {
+            positions[k] = mesh_.positions[tags[k].second];
+            node_index_[tags[k].first] = static_cast<uint32_t>(k);
+        }
+        mesh_.positions = std::move(positions);
     }
     void reserve_nodes(size_t n) {
         mesh_.positions.reserve(std::min(n, bytes_.size() / 8));
