@@ -9,7 +9,8 @@
 
 #include "poly_mesh_fixtures.h"
 #include "rangequad/core/error.h"
-#include "rangequad/quad/check_report_json.h"
+#include "rangequad/io/poly_mesh_io.h"
+#include "rangequad/quad/check_report.h"
 #include "rangequad/quad/mesh_check.h"
 #include "rangequad/quad/self_intersections.h"
 
@@ -267,6 +268,74 @@ TEST(MeshCheck, SelfIntersectionSearchAgreesWithBruteForce) {
     EXPECT_EQ(fast, brute);
     EXPECT_EQ(serial, brute);
     EXPECT_TRUE(find_self_intersections(cube_sphere(6)).empty());
+}
+
+TEST(MeshCheck, FoldsAroundSharedEdgesAndVerticesAreIntersections) {
+    // Two triangles on one edge, the second folded back onto the first.
+    PolyMesh fold;
+    fold.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 1, 0), Vec3(0.6, 0.5, 0)};
+    fold.add_face({0, 1, 2});
+    fold.add_face({1, 0, 3});
+    EXPECT_EQ(find_self_intersections(fold).size(), 1u);
+    fold.positions[3] = Vec3(0.6, -0.5, 0);  // unfolded: flat
+    EXPECT_TRUE(find_self_intersections(fold).empty());
+    fold.positions[3] = Vec3(0.6, 0.5, 0.01);  // folded, but not onto it: meets only along the edge
+    EXPECT_TRUE(find_self_intersections(fold).empty());
+
+    // Two triangles sharing a vertex, the second piercing the first.
+    PolyMesh pierce;
+    pierce.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0.3, 0.3, -0.5), Vec3(0.3, 0.3, 0.5)};
+    pierce.add_face({0, 1, 2});
+    pierce.add_face({0, 3, 4});
+    EXPECT_EQ(find_self_intersections(pierce).size(), 1u);
+    pierce.positions[3] = Vec3(-0.3, -0.3, -0.5), pierce.positions[4] = Vec3(-0.3, -0.3, 0.5);  // beside it
+    EXPECT_TRUE(find_self_intersections(pierce).empty());
+    // In one plane: overlapping sectors at the shared vertex intersect, separate ones do not.
+    pierce.positions[3] = Vec3(0.5, 0.2, 0), pierce.positions[4] = Vec3(0.2, 0.5, 0);
+    EXPECT_EQ(find_self_intersections(pierce).size(), 1u);
+    pierce.positions[3] = Vec3(-0.5, -0.2, 0), pierce.positions[4] = Vec3(-0.2, -0.5, 0);
+    EXPECT_TRUE(find_self_intersections(pierce).empty());
+    EXPECT_EQ(find_self_intersections(pierce), find_self_intersections_brute_force(pierce));
+}
+
+// The shared test meshes against the figures their MANIFEST.md states (genus, boundary, non-manifold edges,
+// and CGAL Polygon Mesh Processing's self-intersection counts).
+TEST(MeshCheck, RealMeshesMatchTheManifest) {
+    const std::string data = RQ_SHARED_DATA_DIR;
+    MeshCheckOptions any;
+    any.require_pure_quad = false;
+    struct Expect {
+        const char* file;
+        int genus;  // -1: not checked
+        long long euler;
+        size_t boundary_edges, non_manifold_edges;
+    };
+    const Expect cases[] = {{"mesh/bunny.obj", 0, 2, 0, 0},          {"mesh/elephant.off", 3, -4, 0, 0},
+                            {"mesh/lever.stl", 6, -10, 0, 0},        {"mesh/bad-stl-tardis.stl", 12, -22, 0, 0},
+                            {"mesh/adns2610_dev_circuit_inv.stl", 14, -26, 0, 0},
+                            {"broken/bull_nonmanifold_holes.off", -1, 0, 69, 13}};
+    for (const Expect& e : cases) {
+        const MeshReport r = check_mesh(read_poly_mesh(data + "/" + e.file), any);
+        ASSERT_EQ(r.components.size(), 1u) << e.file;
+        EXPECT_EQ(r.boundary_edges, e.boundary_edges) << e.file;
+        EXPECT_EQ(r.non_manifold_edges, e.non_manifold_edges) << e.file;
+        if (e.genus >= 0) {
+            EXPECT_EQ(r.components[0].genus, e.genus) << e.file;
+            EXPECT_EQ(r.euler_characteristic, e.euler) << e.file;
+        }
+    }
+    const MeshReport tardis = check_mesh(read_poly_mesh(data + "/mesh/bad-stl-tardis.stl"), any);
+    EXPECT_EQ(tardis.self_intersecting_pairs, 6u);
+    const MeshReport adns = check_mesh(read_poly_mesh(data + "/mesh/adns2610_dev_circuit_inv.stl"), any);
+    EXPECT_EQ(adns.degenerate_faces, 2u);
+    // CGAL counts 36 pairs; pairs with the 2 zero-area triangles are not tested here (no plane to test against).
+    EXPECT_GE(adns.self_intersecting_pairs, 34u);
+    EXPECT_LE(adns.self_intersecting_pairs, 36u);
+    for (const char* clean : {"mesh/bunny.obj", "mesh/elephant.off", "mesh/lever.stl"})
+        EXPECT_TRUE(check_mesh(read_poly_mesh(data + "/" + clean), any).validity.valid) << clean;
+    const MeshReport terrain = check_mesh(read_poly_mesh(data + "/mesh/terrain.stl"), any);
+    EXPECT_EQ(terrain.boundary_loops, 1u);
+    EXPECT_EQ(terrain.boundary_edges, 126u);
 }
 
 TEST(MeshCheck, HundredThousandQuadsInAboutASecond) {

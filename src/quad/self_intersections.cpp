@@ -108,6 +108,7 @@ bool degenerate(const std::array<Vec3, 3>& t) {
 
 struct Triangles {
     std::vector<std::array<Vec3, 3>> corners;
+    std::vector<std::array<uint32_t, 3>> vertices;
     std::vector<uint32_t> face;
     std::vector<Box3> boxes;
 };
@@ -124,6 +125,7 @@ Triangles mesh_triangles(const PolyMesh& mesh) {
             Box3 box;
             for (const Vec3& p : c) box.extend(p);
             out.corners.push_back(c);
+            out.vertices.push_back(t);
             out.face.push_back(static_cast<uint32_t>(f));
             out.boxes.push_back(box);
         }
@@ -131,11 +133,69 @@ Triangles mesh_triangles(const PolyMesh& mesh) {
     return out;
 }
 
-bool faces_share_vertex(const PolyMesh& mesh, uint32_t f, uint32_t g) {
-    for (uint32_t i = 0; i < mesh.face_size(f); ++i)
-        for (uint32_t j = 0; j < mesh.face_size(g); ++j)
-            if (mesh.face(f)[i] == mesh.face(g)[j]) return true;
+// Whether direction d (from the apex) lies in the closed convex sector spanned by u and v (less than a half
+// turn), all three in the plane of projection `proj`.
+bool in_sector(const Vec2& u, const Vec2& v, const Vec2& d) {
+    const Vec2 o(0, 0);
+    const int side = orient2d(o, u, v);
+    if (side == 0) return false;  // no sector (a degenerate triangle)
+    const int su = orient2d(o, u, d), sv = orient2d(o, d, v);
+    if (su == 0 && u.dot(d) > 0) return true;  // along a boundary ray
+    if (sv == 0 && v.dot(d) > 0) return true;
+    return su == side && sv == side;
+}
+
+// Triangles a = (s, a1, a2) and b = (s, b1, b2) with the one vertex s in common: do they meet elsewhere?
+bool meet_beyond_shared_vertex(const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b, int sa, int sb) {
+    const Vec3& s = a[sa];
+    const Vec3 &a1 = a[(sa + 1) % 3], &a2 = a[(sa + 2) % 3];
+    const Vec3 &b1 = b[(sb + 1) % 3], &b2 = b[(sb + 2) % 3];
+    // An edge of one, away from s, through the other.
+    const int a1_b = orient3d(b[0], b[1], b[2], a1), a2_b = orient3d(b[0], b[1], b[2], a2);
+    const int b1_a = orient3d(a[0], a[1], a[2], b1), b2_a = orient3d(a[0], a[1], a[2], b2);
+    // a1 and a2 strictly on one side of b's plane: a touches that plane only at s (and likewise for b).
+    if ((a1_b == a2_b && a1_b != 0) || (b1_a == b2_a && b1_a != 0)) return false;
+    const bool coplanar = a1_b == 0 && a2_b == 0;
+    if (coplanar) {
+        // Near s each triangle is its sector: they meet beyond s iff the sectors share a direction.
+        const Projection proj(a);
+        const Vec2 u1 = proj(a1) - proj(s), u2 = proj(a2) - proj(s), w1 = proj(b1) - proj(s), w2 = proj(b2) - proj(s);
+        return in_sector(u1, u2, w1) || in_sector(u1, u2, w2) || in_sector(w1, w2, u1) || in_sector(w1, w2, u2);
+    }
+    if (!(a1_b == 0 && a2_b == 0) && segment_meets_triangle(a1, a2, b, a1_b, a2_b)) return true;
+    if (!(b1_a == 0 && b2_a == 0) && segment_meets_triangle(b1, b2, a, b1_a, b2_a)) return true;
+    if (b1_a == 0 && b2_a == 0 && coplanar_segment_meets_triangle(b1, b2, a)) return true;
+    // An edge from s lying in the other's plane and pointing into it.
+    const Projection pb(b), pa(a);
+    for (const Vec3* x : {&a1, &a2})
+        if ((x == &a1 ? a1_b : a2_b) == 0 && in_sector(pb(b1) - pb(s), pb(b2) - pb(s), pb(*x) - pb(s))) return true;
+    for (const Vec3* x : {&b1, &b2})
+        if ((x == &b1 ? b1_a : b2_a) == 0 && in_sector(pa(a1) - pa(s), pa(a2) - pa(s), pa(*x) - pa(s))) return true;
     return false;
+}
+
+// Triangles sharing the edge (u, v), with third corners p (of a) and q (of b): they meet beyond the edge only
+// folded onto each other (coplanar, p and q on the same side of the edge).
+bool meet_beyond_shared_edge(const Vec3& u, const Vec3& v, const Vec3& p, const Vec3& q) {
+    if (orient3d(u, v, p, q) != 0) return false;
+    const Projection proj({u, v, p});
+    return orient2d(proj(u), proj(v), proj(p)) * orient2d(proj(u), proj(v), proj(q)) > 0;
+}
+
+// Triangles i and j of different faces: do they meet other than in their shared vertices and edge?
+bool triangles_collide(const Triangles& t, size_t i, size_t j) {
+    const auto &vi = t.vertices[i], &vj = t.vertices[j];
+    int shared = 0, si[3], sj[3];
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+            if (vi[a] == vj[b]) si[shared] = a, sj[shared] = b, ++shared;
+    const auto &ci = t.corners[i], &cj = t.corners[j];
+    switch (shared) {
+        case 0: return triangles_intersect(ci, cj);
+        case 1: return meet_beyond_shared_vertex(ci, cj, si[0], sj[0]);
+        case 2: return meet_beyond_shared_edge(ci[si[0]], ci[si[1]], ci[3 - si[0] - si[1]], cj[3 - sj[0] - sj[1]]);
+        default: return false;  // the same triangle twice: a duplicated face, which check_mesh reports as such
+    }
 }
 
 // A binary tree over triangle boxes, split at the median centroid along the longest axis.
@@ -247,8 +307,8 @@ std::vector<std::pair<uint32_t, uint32_t>> find_self_intersections(const PolyMes
             const uint32_t f = tris.face[i];
             tree.overlapping(tris.boxes[i], [&](uint32_t j) {
                 const uint32_t g = tris.face[j];
-                if (j <= i || g == f || faces_share_vertex(mesh, f, g)) return;
-                if (triangles_intersect(tris.corners[i], tris.corners[j])) local.emplace_back(std::min(f, g), std::max(f, g));
+                if (j <= i || g == f) return;
+                if (triangles_collide(tris, i, j)) local.emplace_back(std::min(f, g), std::max(f, g));
             });
         }
     };
@@ -266,8 +326,8 @@ std::vector<std::pair<uint32_t, uint32_t>> find_self_intersections_brute_force(c
     for (size_t i = 0; i < tris.corners.size(); ++i)
         for (size_t j = i + 1; j < tris.corners.size(); ++j) {
             const uint32_t f = tris.face[i], g = tris.face[j];
-            if (f == g || faces_share_vertex(mesh, f, g)) continue;
-            if (triangles_intersect(tris.corners[i], tris.corners[j])) pairs.emplace_back(std::min(f, g), std::max(f, g));
+            if (f == g) continue;
+            if (triangles_collide(tris, i, j)) pairs.emplace_back(std::min(f, g), std::max(f, g));
         }
     return sorted_unique(std::move(pairs));
 }

@@ -94,7 +94,7 @@ struct MeshReport {
     long long euler_characteristic = 0;  // of the whole mesh (referenced vertices only)
     size_t degenerate_faces = 0;         // fewer than 3 corners, a repeated vertex, or zero area
     bool self_intersections_tested = false;
-    size_t self_intersecting_pairs = 0;  // face pairs that intersect without sharing a vertex
+    size_t self_intersecting_pairs = 0;  // face pairs meeting beyond their shared vertices (self_intersections.h)
     size_t self_intersecting_faces = 0;
     // Edges per vertex, for interior and for boundary vertices; irregular: interior vertices of valence != 4.
     std::map<uint32_t, size_t> valence_histogram, boundary_valence_histogram;
