@@ -20,8 +20,12 @@
 #include "rangequad/core/error.h"
 #include "rangequad/field/atlas_field.h"
 #include "rangequad/field/field_io.h"
+#include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
+#include "rangequad/quad/bem_check.h"
+#include "rangequad/quad/check_report.h"
+#include "rangequad/quad/mesh_check.h"
 #include "rangequad/scene/load_scene.h"
 
 using namespace rangequad;
@@ -77,6 +81,16 @@ void require_output_folder(const std::string& path) {
     const auto parent = std::filesystem::absolute(path).parent_path();
     std::error_code ec;
     if (!std::filesystem::is_directory(parent, ec)) throw IoError(path + ": the folder " + parent.string() + " does not exist");
+}
+
+// Writes `text` to `path` atomically.
+void write_text_file(const std::string& path, const std::string& text) {
+    write_file_atomically(path, [&](const std::string& temp) {
+        std::FILE* f = std::fopen(temp.c_str(), "wb");
+        if (!f) throw IoError(path + ": cannot open for writing");
+        const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+        if (std::fclose(f) != 0 || !ok) throw IoError(path + ": write failed");
+    });
 }
 
 void print_summary(const RangeImageSet& set) {
@@ -253,12 +267,7 @@ int run_field(const FieldArgs& a) {
                         {"features", field.seconds_features},  {"solve", field.seconds_solve},
                         {"topology", field.seconds_topology}};
         const std::string text = j.dump(2) + "\n";
-        write_file_atomically(a.stats, [&](const std::string& temp) {
-            std::FILE* f = std::fopen(temp.c_str(), "wb");
-            if (!f) throw IoError(a.stats + ": cannot open for writing");
-            const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-            if (std::fclose(f) != 0 || !ok) throw IoError(a.stats + ": write failed");
-        });
+        write_text_file(a.stats, text);
         if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
     }
     return 0;
@@ -321,6 +330,59 @@ int run_preview(const PreviewArgs& a) {
     return 0;
 }
 
+// `rangequad check MESH [--json OUT.json] [--bem]`: exit 0 when the mesh is valid, 1 when it is not (the
+// report says where), 2 when it cannot be read.
+struct CheckArgs {
+    std::string input;
+    std::string json;
+    bool bem = false;
+    bool open = false;
+    bool any_polygons = false;
+    bool skip_self_intersections = false;
+    size_t max_bem_faces = BemCheckOptions{}.max_capacitance_faces;
+    bool quiet = false;
+};
+
+CLI::App* add_check_command(CLI::App& app, CheckArgs& a) {
+    CLI::App* cmd = app.add_subcommand(
+        "check", "Validate a polygon mesh for boundary elements: topology, orientation, self-intersections, quality");
+    cmd->add_option("mesh", a.input, "Mesh (.obj .ply .off .stl .msh)")->required();
+    cmd->add_option("--json", a.json, "Also write the full report as JSON");
+    cmd->add_flag("--bem", a.bem, "Also run the BEM readiness checks: solid angle, capacitance, element quality");
+    cmd->add_flag("--open", a.open, "Boundaries are allowed (an open surface is meant)");
+    cmd->add_flag("--any-polygons", a.any_polygons, "Faces other than quads are allowed");
+    cmd->add_flag("--no-self-intersections", a.skip_self_intersections, "Skip the self-intersection test");
+    cmd->add_option("--max-bem-faces", a.max_bem_faces,
+                    "Largest face count for the capacitance's dense solve (default 5000)")
+        ->check(CLI::Range(size_t(1), size_t(50000)));
+    cmd->add_flag("-q,--quiet", a.quiet, "Print nothing but errors; the exit code says valid (0) or not (1)");
+    return cmd;
+}
+
+int run_check(const CheckArgs& a) {
+    if (!a.json.empty()) require_output_folder(a.json);
+    const PolyMesh mesh = read_poly_mesh(a.input);
+    MeshCheckOptions mo;
+    mo.require_closed = !a.open;
+    mo.require_pure_quad = !a.any_polygons;
+    mo.find_self_intersections = !a.skip_self_intersections;
+    const MeshReport report = check_mesh(mesh, mo);
+    std::optional<BemReport> bem;
+    if (a.bem) {
+        BemCheckOptions bo;
+        bo.max_capacitance_faces = a.max_bem_faces;
+        bem = check_bem(mesh, report, bo);
+    }
+    const BemReport* bem_report = bem ? &*bem : nullptr;
+    if (!a.quiet) std::fputs(check_report_text(a.input, report, bem_report).c_str(), stdout);
+    if (!a.json.empty()) {
+        const std::string text = check_report_json(a.input, report, bem_report);
+        write_text_file(a.json, text);
+        if (!a.quiet) std::printf("wrote %s\n", a.json.c_str());
+    }
+    return check_passed(report, bem_report) ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -370,6 +432,9 @@ int main(int argc, char** argv) {
     preview->add_option("--tile", pa.tile, "Tile size in pixels")->check(CLI::Range(16, 4096));
     preview->add_option("--layers", pa.layers, "Layers shown per view (0: all)")->check(CLI::NonNegativeNumber);
 
+    CheckArgs ca;
+    CLI::App* check = add_check_command(app, ca);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -390,6 +455,7 @@ int main(int argc, char** argv) {
         if (*field) return run_field(fa);
         if (*info) return run_info(info_input, info_json);
         if (*preview) return run_preview(pa);
+        if (*check) return run_check(ca);
     } catch (const InputError& e) {
         std::fprintf(stderr, "rangequad: error: %s\n", e.what());
         return 2;
