@@ -7,14 +7,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include "poly_mesh_fixtures.h"
+#include "test_files.h"
 #include "rangequad/io/poly_mesh_io.h"
 
-namespace fs = std::filesystem;
 using namespace rangequad;
 using namespace rangequad::test;
 
@@ -27,14 +25,8 @@ struct CheckRun {
 
 class CliCheck : public ::testing::Test {
 protected:
-    void SetUp() override {
-        dir_ = fs::temp_directory_path() / ("rangequad_cli_check_" + std::to_string(::getpid()) + "_" +
-                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override { fs::remove_all(dir_); }
-    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    std::string path(const std::string& name) const { return folder_.path(name); }
+    static std::string slurp(const std::string& p) { return TestFolder::slurp(p); }
 
     CheckRun run(const std::string& args) const {
         const std::string out = path("stdout.txt"), err = path("stderr.txt");
@@ -43,18 +35,12 @@ protected:
         r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
         r.out = slurp(out);
         r.err = slurp(err);
-        fs::remove(out);
-        fs::remove(err);
+        std::filesystem::remove(out);
+        std::filesystem::remove(err);
         return r;
     }
-    static std::string slurp(const std::string& p) {
-        std::ifstream in(p);
-        std::stringstream s;
-        s << in.rdbuf();
-        return s.str();
-    }
 
-    fs::path dir_;
+    TestFolder folder_{"rangequad_cli_check"};
 };
 
 }  // namespace
@@ -120,6 +106,6 @@ TEST_F(CliCheck, UnreadableInputExitsTwoAndWritesNothing) {
     EXPECT_EQ(run("check " + path("mesh.xyz")).code, 2);
     write_poly_mesh(cube_grid(1), path("cube.obj"));
     EXPECT_EQ(run("check " + path("cube.obj") + " --json " + path("no/such/folder.json")).code, 2);
-    EXPECT_FALSE(fs::exists(path("r.json")));
+    EXPECT_FALSE(std::filesystem::exists(path("r.json")));
     EXPECT_EQ(run("check").code, 2);  // the mesh argument is required
 }

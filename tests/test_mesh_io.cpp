@@ -12,9 +12,11 @@
 
 #include "rangequad/core/error.h"
 #include "rangequad/io/mesh_io.h"
+#include "test_files.h"
 
 namespace fs = std::filesystem;
 using namespace rangequad;
+using rangequad::test::message_of;
 
 namespace {
 
@@ -45,21 +47,6 @@ std::string write_file(const std::string& path, const std::string& content) {
     std::ofstream out(path, std::ios::binary);
     out << content;
     return path;
-}
-
-// The message of the exception `f` throws as E (fails the test if it throws nothing or something else).
-template <class E, class F>
-std::string message_of(F&& f) {
-    try {
-        f();
-    } catch (const E& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << "wrong exception type: " << e.what();
-        return "";
-    }
-    ADD_FAILURE() << "no exception thrown";
-    return "";
 }
 
 void put_u32(std::string& s, uint32_t v) { s.append(reinterpret_cast<const char*>(&v), 4); }

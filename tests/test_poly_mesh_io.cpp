@@ -6,18 +6,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <regex>
 #include <set>
-#include <sstream>
-#include <unistd.h>
 
 #include "poly_mesh_fixtures.h"
+#include "test_files.h"
 #include "rangequad/core/error.h"
 #include "rangequad/io/mesh_io.h"
 #include "rangequad/io/poly_mesh_io.h"
 
-namespace fs = std::filesystem;
 using namespace rangequad;
 using namespace rangequad::test;
 
@@ -25,43 +22,13 @@ namespace {
 
 class PolyMeshIo : public ::testing::Test {
 protected:
-    void SetUp() override {
-        dir_ = fs::temp_directory_path() / ("rangequad_poly_io_" + std::to_string(::getpid()) + "_" +
-                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override { fs::remove_all(dir_); }
-    std::string path(const std::string& name) const { return (dir_ / name).string(); }
-    std::string write(const std::string& name, const std::string& text) const {
-        std::ofstream(path(name), std::ios::binary) << text;
-        return path(name);
-    }
-    static std::string slurp(const std::string& p) {
-        std::ifstream in(p, std::ios::binary);
-        std::stringstream s;
-        s << in.rdbuf();
-        return s.str();
-    }
-    size_t file_count() const { return static_cast<size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator())); }
+    std::string path(const std::string& name) const { return folder_.path(name); }
+    std::string write(const std::string& name, const std::string& text) const { return folder_.write(name, text); }
+    static std::string slurp(const std::string& p) { return TestFolder::slurp(p); }
+    size_t file_count() const { return folder_.file_count(); }
 
-    fs::path dir_;
+    TestFolder folder_{"rangequad_poly_io"};
 };
-
-// The message of the exception `f` throws as E.
-template <class E, class F>
-std::string message_of(F&& f) {
-    try {
-        f();
-    } catch (const E& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << "wrong exception type: " << e.what();
-        return "";
-    }
-    ADD_FAILURE() << "no exception thrown";
-    return "";
-}
 
 void expect_same_mesh(const PolyMesh& a, const PolyMesh& b, bool with_uv) {
     ASSERT_EQ(a.positions.size(), b.positions.size());

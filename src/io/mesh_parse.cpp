@@ -62,6 +62,12 @@ void put_double_le(std::string& out, double d) {
     put_le32(out, static_cast<uint32_t>(u >> 32));
 }
 
+void put_shortest(std::string& out, double v) {
+    char buf[32];
+    const auto result = std::to_chars(buf, buf + sizeof buf, v);
+    out.append(buf, result.ptr);
+}
+
 void throw_at_line(const std::string& path, size_t line, const std::string& what) {
     throw InputError(path + ": line " + std::to_string(line) + ": " + what);
 }

@@ -35,6 +35,8 @@ std::string lower_extension(const std::string& path);
 void put_le32(std::string& out, uint32_t v);
 void put_float_le(std::string& out, float f);
 void put_double_le(std::string& out, double d);
+// The shortest decimal text that reads back as the same double.
+void put_shortest(std::string& out, double v);
 
 // InputError "PATH: line N: WHAT".
 [[noreturn]] void throw_at_line(const std::string& path, size_t line, const std::string& what);

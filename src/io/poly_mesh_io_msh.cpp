@@ -1,6 +1,4 @@
 // Gmsh MSH writer, ASCII 4.1 and 2.2: one surface entity and one named physical group per connected component.
-#include <charconv>
-
 #include "mesh_parse.h"
 #include "poly_mesh_io_internal.h"
 #include "rangequad/core/poly_mesh_topology.h"
@@ -9,16 +7,10 @@ namespace rangequad::mesh_io_detail {
 
 namespace {
 
-void put_number(std::string& out, double v) {
-    char buf[32];
-    const auto result = std::to_chars(buf, buf + sizeof buf, v);
-    out.append(buf, result.ptr);
-}
-
 void put_point(std::string& out, const Vec3& p) {
     for (int a = 0; a < 3; ++a) {
         if (a) out += ' ';
-        put_number(out, p[a]);
+        put_shortest(out, p[a]);
     }
 }
 

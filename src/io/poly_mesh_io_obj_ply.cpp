@@ -1,22 +1,9 @@
 // OBJ and PLY writers for polygon meshes.
-#include <charconv>
-
 #include "mesh_parse.h"
 #include "poly_mesh_io_internal.h"
 #include "rangequad/core/error.h"
 
 namespace rangequad::mesh_io_detail {
-
-namespace {
-
-// Shortest text that reads back as the same double.
-void put_number(std::string& out, double v) {
-    char buf[32];
-    const auto result = std::to_chars(buf, buf + sizeof buf, v);
-    out.append(buf, result.ptr);
-}
-
-}  // namespace
 
 std::string obj_bytes(const PolyMesh& mesh, bool write_uv) {
     std::string out = "# written by rangequad: " + std::to_string(mesh.vertex_count()) + " vertices, " +
@@ -24,15 +11,15 @@ std::string obj_bytes(const PolyMesh& mesh, bool write_uv) {
     out.reserve(out.size() + mesh.vertex_count() * 64 + mesh.face_vertices.size() * 16);
     for (const Vec3& p : mesh.positions) {
         out += "v";
-        for (int a = 0; a < 3; ++a) out += ' ', put_number(out, p[a]);
+        for (int a = 0; a < 3; ++a) out += ' ', put_shortest(out, p[a]);
         out += '\n';
     }
     if (write_uv)
         for (const Eigen::Vector2d& t : mesh.uv) {
             out += "vt ";
-            put_number(out, t.x());
+            put_shortest(out, t.x());
             out += ' ';
-            put_number(out, t.y());
+            put_shortest(out, t.y());
             out += '\n';
         }
     for (size_t f = 0; f < mesh.face_count(); ++f) {
