@@ -26,7 +26,8 @@ namespace rangequad {
 struct BemCheckOptions {
     bool solid_angle = true;
     bool capacitance = true;
-    // The dense solve takes faces^2 * 8 bytes and O(faces^3) time (5000 faces: 200 MB, a few seconds);
+    // The dense solve takes faces^2 * 8 bytes and O(faces^3) time (4704 faces: 400 MB peak and 15 s on a
+    // loaded 2-core machine; 1944 faces: 1.4 s);
     // above this many faces the capacitance is skipped with a note.
     size_t max_capacitance_faces = 5000;
     // Faces whose centroid is nearer to the collocation point than this many face diameters are integrated
