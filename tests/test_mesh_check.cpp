@@ -182,6 +182,16 @@ TEST(MeshCheck, CavityWallsFaceIntoTheCavity) {
     EXPECT_FALSE(wrong.validity.valid);
     EXPECT_EQ(count_of(wrong, "inward_component"), 1u);
 
+    // A shell large enough for the fast winding number (2400 faces) around two cavities, one wrong.
+    const PolyMesh big = cube_grid(20, 3.0);
+    const MeshReport two_cavities = check_mesh(concatenate(concatenate(big, reversed(inner)), cube_grid(1, 0.5, Vec3(2.2, 0.3, 2.2))));
+    ASSERT_EQ(two_cavities.components.size(), 3u);
+    EXPECT_EQ(two_cavities.components[1].nesting_depth, 1);
+    EXPECT_EQ(two_cavities.components[2].nesting_depth, 1);
+    EXPECT_TRUE(two_cavities.components[1].outward);
+    EXPECT_FALSE(two_cavities.components[2].outward);
+    EXPECT_EQ(two_cavities.self_intersecting_pairs, 0u);
+
     const MeshReport inside_out = check_mesh(reversed(outer));
     EXPECT_FALSE(inside_out.validity.outward);
     EXPECT_TRUE(inside_out.validity.oriented);  // consistent, just the wrong way

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <numeric>
 
 #include "rangequad/core/error.h"
 #include "rangequad/core/poly_mesh_geometry.h"
 #include "rangequad/core/poly_mesh_topology.h"
+#include "rangequad/core/poly_mesh_triangulation.h"
 #include "rangequad/quad/self_intersections.h"
 #include "rangequad/scene/winding_number.h"
 
@@ -357,6 +359,20 @@ MeshReport check_mesh(const PolyMesh& mesh, const MeshCheckOptions& options) {
             const ComponentReport& cr = r.components[comp];
             if (cr.closed && cr.genus >= 0) sound.push_back(comp);
         }
+        // Large components answer through the fast winding number (BVH and far field, built when first
+        // needed); its error (below 0.05) does not matter against the threshold 1/2.
+        constexpr size_t kDirectFaces = 2000;
+        std::vector<std::unique_ptr<WindingNumber>> fast(comps.count);
+        auto winding = [&](uint32_t comp, const Vec3& p) {
+            if (faces_of[comp].size() < kDirectFaces) return faces_winding_number(mesh, faces_of[comp], p);
+            if (!fast[comp]) {
+                TriangleMesh triangles;
+                triangles.vertices = mesh.positions;
+                for (uint32_t f : faces_of[comp]) append_face_triangles(mesh, f, triangles.triangles);
+                fast[comp] = std::make_unique<WindingNumber>(triangles);
+            }
+            return (*fast[comp])(p);
+        };
         for (uint32_t comp : sound) {
             ComponentReport& cr = r.components[comp];
             const auto& faces = faces_of[comp];
@@ -366,8 +382,7 @@ MeshReport check_mesh(const PolyMesh& mesh, const MeshCheckOptions& options) {
                 const Vec3 p = face_centroid(mesh, faces[s * faces.size() / samples]);
                 int enclosing = 0;
                 for (uint32_t other : sound)
-                    if (other != comp && r.components[other].bounds.contains(p) &&
-                        std::abs(faces_winding_number(mesh, faces_of[other], p)) > 0.5)
+                    if (other != comp && r.components[other].bounds.contains(p) && std::abs(winding(other, p)) > 0.5)
                         ++enclosing;
                 depth = std::min(depth, enclosing);
             }
