@@ -123,9 +123,12 @@ TEST(BemCheck, CubeCapacitanceNearTheKnownValue) {
     EXPECT_EQ(b.reference_shape, "cube");
     EXPECT_NEAR(b.reference_capacitance, reference, 1e-9);
     EXPECT_TRUE(b.solid_angle_ok);
-    // Uniform grid: still within 2%.
+    // Uniform grid: still within 2%, and the same to the last bit without threads.
     const double uniform = collocation_capacitance(cube_grid(12));
     EXPECT_NEAR(uniform, 0.66067813, 0.02 * 0.66067813);
+    BemCheckOptions serial;
+    serial.threaded = false;
+    EXPECT_EQ(collocation_capacitance(cube_grid(12), serial), uniform);
 }
 
 TEST(BemCheck, TorusBetweenRigorousBoundsAndConverging) {

@@ -393,6 +393,18 @@ TEST(MeshCheck, MalformedMeshAndOptionsThrowInputError) {
     EXPECT_THROW(check_mesh(cube_grid(1), o), InputError);
 }
 
+TEST(MeshCheck, ReportDoesNotDependOnThreads) {
+    const PolyMesh mesh = concatenate(cube_sphere(12), edited(cube_grid(6, 1.0, Vec3(0.5, 0.2, 0.1)), 3, 9));
+    MeshCheckOptions serial;
+    serial.threaded = false;
+    nlohmann::json a = nlohmann::json::parse(check_report_json("m", check_mesh(mesh)));
+    nlohmann::json b = nlohmann::json::parse(check_report_json("m", check_mesh(mesh, serial)));
+    a.erase("seconds");
+    b.erase("seconds");
+    EXPECT_GT(a["geometry"]["self_intersecting_pairs"].get<int>(), 0);
+    EXPECT_EQ(a, b);
+}
+
 TEST(MeshCheck, JsonReportHasStableKeys) {
     const MeshReport r = check_mesh(edited(cube_grid(2), 0));
     const nlohmann::json j = nlohmann::json::parse(check_report_json("cube.obj", r));

@@ -22,7 +22,8 @@ struct PolyMeshWriteOptions {
 };
 
 // Writes `mesh` in the format of the extension of `path` (any case):
-// - .obj: "v x y z" (17 significant digits), "vt u v" and "f a/a b/b ..." when uv is written, 1-based;
+// - .obj: "v x y z" (the shortest text that reads back exactly), "vt u v" and "f a/a b/b ..." when uv is
+//   written, 1-based;
 // - .ply: binary little-endian; double x y z (and double u v); faces as "list uchar int vertex_indices";
 // - .msh: ASCII, elements of type 3 (quad) and 2 (triangle) (larger polygons are fan-triangulated: MSH has no
 //   general polygon), one surface entity and one physical group of dimension 2 per connected component
