@@ -29,9 +29,9 @@ struct PolyMeshWriteOptions {
 //   general polygon), one surface entity and one physical group of dimension 2 per connected component
 //   (faces joined across edges) named "component_1", "component_2", ...; node tag = vertex index + 1, element
 //   tags 1, 2, ... in face order.
-// The write is atomic: a failure leaves no file. Throws InputError naming `path` for an unknown extension or a
-// malformed mesh (validate_poly_mesh, or a face of fewer than 3 corners), or a PLY face of more than 255 corners; IoError if the file cannot be
-// written.
+// The write is atomic: a failure leaves no file. Throws InputError naming `path` for an unknown extension, a
+// malformed mesh (validate_poly_mesh, or a face of fewer than 3 corners) or a PLY face of more than 255
+// corners; IoError if the file cannot be written.
 void write_poly_mesh(const PolyMesh& mesh, const std::string& path, const PolyMeshWriteOptions& options = {});
 
 // Reads .obj .ply (ASCII, binary little and big endian) .off .stl (ASCII and binary) .msh (2.2 and 4.1 ASCII),
