@@ -140,6 +140,8 @@ void expect_same_view(const rq::RangeView& a, const rq::RangeView& b) {
     expect_same_bits(a.depth, b.depth);
     ASSERT_EQ(a.normal.size(), b.normal.size());
     for (size_t i = 0; i < a.normal.size(); ++i) EXPECT_TRUE(a.normal[i] == b.normal[i]) << i;
+    ASSERT_EQ(a.uv.size(), b.uv.size());
+    EXPECT_EQ(0, std::memcmp(a.uv.data(), b.uv.data(), a.uv.size() * sizeof(Eigen::Vector2f)));  // NaN too
 }
 
 // Expects `f` to throw E with every one of `parts` in its message.
@@ -201,6 +203,37 @@ TEST(RangeImageExr, RoundTripIsBitExact) {
     for (const char* s : {"deepscanline", "view0", "view2", "rangequad:world_from_camera", "m44d", "worldToCamera",
                           "rangequad:depth_kind", "ray_distance", "ortho view (+1,-1,0)"})
         EXPECT_NE(bytes.find(s), std::string::npos) << s;
+}
+
+TEST(RangeImageExr, ParametricCoordinatesRoundTripBitExact) {
+    TempDir dir;
+    rq::RangeImageSet set = synthetic_set();
+    // Views 0 (with normals) and 1 (without) get per-sample (U, V): values not exact in decimal, negative,
+    // large, and NaN (with a payload) for samples without a coordinate.
+    float nan_with_payload;
+    const uint32_t bits = 0x7fc01234u;
+    std::memcpy(&nan_with_payload, &bits, 4);
+    for (int v = 0; v < 2; ++v) {
+        rq::RangeView& view = set.views[size_t(v)];
+        for (size_t s = 0; s < view.sample_count(); ++s)
+            view.uv.push_back(s % 5 == 3 ? Eigen::Vector2f(nan_with_payload, nan_with_payload)
+                                         : Eigen::Vector2f(float(s) / 3.0f - 7.0f, -1.0e5f / float(s + 1)));
+    }
+    const std::string path = dir.file("uv.exr");
+    rq::write_range_images_exr(set, path);
+    const rq::RangeImageSet back = rq::read_range_images(path);
+    ASSERT_EQ(back.views.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+        SCOPED_TRACE(i);
+        expect_same_view(set.views[i], back.views[i]);
+    }
+    EXPECT_TRUE(back.views[0].has_uv());
+    EXPECT_TRUE(back.views[1].has_uv());
+    EXPECT_FALSE(back.views[1].has_normals());
+    EXPECT_FALSE(back.views[2].has_uv());
+    // A uv array that does not match the samples is refused.
+    set.views[0].uv.pop_back();
+    expect_error<rq::InputError>([&] { rq::write_range_images_exr(set, dir.file("bad.exr")); }, {"view 0", "uv"});
 }
 
 // A deep file from elsewhere: our file with the camera attribute renamed (same length, the header is not
@@ -605,4 +638,59 @@ TEST(PreviewPng, ContactSheetPixels) {
     EXPECT_EQ(depth.at(70, 26)[0], 77);   // farthest: 1 - 0.7 of full
 
     expect_error<rq::InputError>([&] { rq::write_png_rgb(path, 2, 2, std::vector<uint8_t>(5)); }, {"write_png_rgb"});
+}
+
+TEST(PreviewPng, ParametricCheckerboard) {
+    TempDir dir;
+    // One 8x4 orthographic view, one layer, constant depth and normal +z; (U, V) linear in the pixel,
+    // U = (u + 0.5) / 2 - 2, V = (v + 0.5) / 2 - 2, so cell (floor U, floor V) = (u / 2 - 2, v / 2 - 2): 2x2-pixel
+    // cells, those with odd (u / 2 + v / 2) dark. Negative coordinates make floor and truncation differ.
+    // Row v = 3 has no coordinates (NaN): plain shading.
+    rq::Camera cam;
+    cam.width = 8;
+    cam.height = 4;
+    rq::RangeViewBuilder b(cam);
+    for (size_t p = 0; p < 32; ++p) {
+        b.begin_pixel(p);
+        b.add_sample(1.0f, rq::Vec3f(0, 0, 1));
+    }
+    rq::RangeImageSet set;
+    set.views.push_back(b.finish(0, "v"));
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (int v = 0; v < 4; ++v)
+        for (int u = 0; u < 8; ++u)
+            set.views[0].uv.push_back(v == 3 ? Eigen::Vector2f(nan, nan)
+                                             : Eigen::Vector2f((float(u) + 0.5f) / 2 - 2, (float(v) + 0.5f) / 2 - 2));
+    const std::string path = dir.file("checker.png");
+    rq::PreviewOptions options;
+    options.tile_size = 32;  // 4 sheet pixels per image pixel; the tile spans x 4..35, y 12..27
+    auto centre_of = [](int u, int v) { return std::pair<int, int>(4 + 4 * u + 2, 12 + 4 * v + 2); };
+    for (auto shading : {rq::PreviewShading::Depth, rq::PreviewShading::Normal}) {
+        options.shading = shading;
+        rq::write_preview_png(set, path, options);
+        const DecodedPng png = decode_png(path);
+        // Depth: constant depth is white, dark cells 0.6 of it. Normal +z: (128, 128, 255), dark (77, 77, 153).
+        const std::vector<int> light = shading == rq::PreviewShading::Depth ? std::vector<int>{255, 255, 255}
+                                                                             : std::vector<int>{128, 128, 255};
+        const std::vector<int> dark = shading == rq::PreviewShading::Depth ? std::vector<int>{153, 153, 153}
+                                                                            : std::vector<int>{77, 77, 153};
+        auto rgb = [&](int u, int v) {
+            const auto [x, y] = centre_of(u, v);
+            const uint8_t* p = png.at(x, y);
+            return std::vector<int>{p[0], p[1], p[2]};
+        };
+        for (int u = 0; u < 8; ++u) {
+            EXPECT_EQ(rgb(u, 2), ((u / 2 + 1) % 2 ? dark : light)) << "u " << u;  // row 2: v / 2 = 1
+            EXPECT_EQ(rgb(u, 3), light) << "u " << u;                             // no coordinates
+        }
+        EXPECT_EQ(rgb(6, 0), dark);   // right of the label: cell (1, -2)
+        EXPECT_EQ(rgb(7, 1), dark);
+        // Without the option, no checkerboard.
+        options.uv_checkerboard = false;
+        rq::write_preview_png(set, path, options);
+        const DecodedPng plain = decode_png(path);
+        const uint8_t* p = plain.at(centre_of(0, 2).first, centre_of(0, 2).second);
+        EXPECT_EQ((std::vector<int>{p[0], p[1], p[2]}), light);
+        options.uv_checkerboard = true;
+    }
 }

@@ -363,7 +363,8 @@ int main(int argc, char** argv) {
     info->add_flag("--json", info_json, "Print JSON instead of a table");
 
     PreviewArgs pa;
-    CLI::App* preview = app.add_subcommand("preview", "Write a PNG contact sheet of range images");
+    CLI::App* preview = app.add_subcommand("preview", "Write a PNG contact sheet of range images (with a checkerboard of "
+                                                          "their parametric coordinates where the files have them)");
     preview->add_option("input", pa.input, "Range images (.exr, .pfm, list file or folder)")->required();
     preview->add_option("-o,--output", pa.output, "Output .png")->required();
     preview->add_option("--shading", pa.shading, "normal or depth")->check(CLI::IsMember({"normal", "depth"}));

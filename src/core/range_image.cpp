@@ -25,6 +25,7 @@ void RangeView::validate(const std::string& where) const {
     if (sample_offset.size() != pixel_count() + 1) fail("sample_offset must have width * height + 1 entries");
     if (sample_offset.front() != 0 || sample_offset.back() != depth.size()) fail("sample_offset does not match the samples");
     if (has_normals() && normal.size() != depth.size()) fail("normal count differs from depth count");
+    if (has_uv() && uv.size() != depth.size()) fail("uv count differs from depth count");
     for (size_t p = 0; p < pixel_count(); ++p) {
         if (sample_offset[p + 1] < sample_offset[p]) fail("sample_offset is not monotone");
         for (uint32_t s = sample_offset[p]; s < sample_offset[p + 1]; ++s) {

@@ -5,8 +5,10 @@
 // 4-pixel gap. Normal shading shows the world normal as RGB = (n + 1) / 2; a view without stored normals
 // gets normals estimated from neighbouring samples of the same layer (central differences of the world
 // points, oriented towards the camera). Depth shading is a grey ramp, near = light, over that view's depth
-// range. Pixels without a sample are dark grey; the sheet background is near-black. Each tile is labelled
-// "v<view> k<layer>" in its top-left corner with a built-in 3x5 pixel font.
+// range. A view with parametric coordinates gets the checkerboard of their integer grid: a sample whose cell
+// (floor(U), floor(V)) has an odd sum is drawn at kCheckerDark of its shade (per sample, like the nearest
+// resampling). Pixels without a sample are dark grey; the sheet background is near-black. Each tile is
+// labelled "v<view> k<layer>" in its top-left corner with a built-in 3x5 pixel font.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -28,6 +30,7 @@ using Rgb = std::array<uint8_t, 3>;
 constexpr Rgb kBackground{14, 14, 16};
 constexpr Rgb kMissing{48, 48, 48};
 constexpr int kGap = 4;
+constexpr double kCheckerDark = 0.6;
 
 void put_u32_be(std::string& out, uint32_t x) {
     const char b[4] = {char(x >> 24), char((x >> 16) & 0xff), char((x >> 8) & 0xff), char(x & 0xff)};
@@ -157,6 +160,12 @@ void draw_tile(Canvas& canvas, const RangeView& view, int layer, int view_row, c
                     const uint8_t g = to_byte(1.0 - 0.7 * t);  // near light, far darker, never as dark as missing
                     c = {g, g, g};
                 }
+                if (options.uv_checkerboard && view.has_uv()) {
+                    const Eigen::Vector2f& q = view.uv[size_t(s)];
+                    if (std::isfinite(q.x()) && std::isfinite(q.y()) &&
+                        ((int64_t(std::floor(double(q.x()))) + int64_t(std::floor(double(q.y())))) & 1))
+                        for (uint8_t& x : c) x = to_byte(kCheckerDark * x / 255.0);
+                }
             }
             canvas.set(ox + tx, oy + ty, c);
         }
@@ -219,6 +228,8 @@ void write_preview_png(const RangeImageSet& set, const std::string& path, const 
             throw InputError("write_preview_png: view " + std::to_string(i) + " has no pixels");
         if (!view.sample_offset.empty() && view.sample_offset.size() != view.pixel_count() + 1)
             throw InputError("write_preview_png: view " + std::to_string(i) + ": sample_offset has the wrong size");
+        if (view.has_uv() && view.uv.size() != view.sample_count())
+            throw InputError("write_preview_png: view " + std::to_string(i) + ": uv has the wrong size");
         layers[i] = std::max(1, view.layer_count());
         if (options.max_layers > 0) layers[i] = std::min(layers[i], options.max_layers);
         columns = std::max(columns, layers[i]);

@@ -5,7 +5,8 @@
 //   part name "view<index>", type deepscanline, ZIPS compression, data window = (0, 0) - (width - 1,
 //   height - 1) (the view's image), display window = the union of all views' data windows (OpenEXR wants
 //   the same display window in every part); pixel (u, v) is EXR pixel x = u, y = v (top row first). Per pixel one deep
-//   sample per hit, front to back, channels Z and (if the view has normals) N.X, N.Y, N.Z, all FLOAT.
+//   sample per hit, front to back, channels Z, (if the view has normals) N.X, N.Y, N.Z and (if it has
+//   parametric coordinates) U, V, all FLOAT.
 //   Attributes:
 //     rangequad:format_version  int     1
 //     rangequad:view_index      int     the view's index
@@ -125,6 +126,8 @@ void write_range_images_exr(const RangeImageSet& set, const std::string& path) {
         h.channels().insert("Z", Imf::Channel(Imf::FLOAT));
         if (view.has_normals())
             for (const char* n : {"N.X", "N.Y", "N.Z"}) h.channels().insert(n, Imf::Channel(Imf::FLOAT));
+        if (view.has_uv())
+            for (const char* n : {"U", "V"}) h.channels().insert(n, Imf::Channel(Imf::FLOAT));
         h.insert(attr("format_version"), Imf::IntAttribute(1));
         h.insert(attr("view_index"), Imf::IntAttribute(view.view_index));
         h.insert(attr("view_name"), Imf::StringAttribute(view.name));
@@ -150,8 +153,11 @@ void write_range_images_exr(const RangeImageSet& set, const std::string& path) {
                 std::vector<unsigned> counts(pixels, 0);
                 std::vector<const float*> z(pixels, nullptr);
                 std::array<std::vector<const float*>, 3> n;
+                std::array<std::vector<const float*>, 2> uv;
                 if (view.has_normals())
                     for (auto& c : n) c.assign(pixels, nullptr);
+                if (view.has_uv())
+                    for (auto& c : uv) c.assign(pixels, nullptr);
                 if (!view.sample_offset.empty())
                     for (size_t p = 0; p < pixels; ++p) {
                         const uint32_t s = view.sample_offset[p];
@@ -160,6 +166,8 @@ void write_range_images_exr(const RangeImageSet& set, const std::string& path) {
                         z[p] = view.depth.data() + s;
                         if (view.has_normals())
                             for (int c = 0; c < 3; ++c) n[c][p] = view.normal[s].data() + c;
+                        if (view.has_uv())
+                            for (int c = 0; c < 2; ++c) uv[c][p] = view.uv[s].data() + c;
                     }
                 Imf::DeepFrameBuffer fb;
                 fb.insertSampleCountSlice(
@@ -171,6 +179,12 @@ void write_range_images_exr(const RangeImageSet& set, const std::string& path) {
                     for (int c = 0; c < 3; ++c)
                         fb.insert(names[c], Imf::DeepSlice(Imf::FLOAT, reinterpret_cast<char*>(n[c].data()),
                                                            sizeof(float*), sizeof(float*) * w, sizeof(Vec3f)));
+                }
+                if (view.has_uv()) {
+                    const char* names[2] = {"U", "V"};
+                    for (int c = 0; c < 2; ++c)
+                        fb.insert(names[c], Imf::DeepSlice(Imf::FLOAT, reinterpret_cast<char*>(uv[c].data()),
+                                                           sizeof(float*), sizeof(float*) * w, sizeof(Eigen::Vector2f)));
                 }
                 Imf::DeepScanLineOutputPart part(file, int(i));
                 part.setFrameBuffer(fb);
@@ -246,14 +260,16 @@ Camera camera_from_attributes(const PartContext& part) {
 struct Sample {
     float depth;
     Vec3f normal;
+    Eigen::Vector2f uv = Eigen::Vector2f::Zero();
 };
 
 // Turns per-pixel sample lists of the data window into a view over the display window, dropping invalid
 // depths and sorting each pixel's samples by depth (stable: equal depths keep the file order).
 template <class PixelSamples>  // void(size_t data_pixel, std::vector<Sample>& out)
 RangeView build_view(const PartContext& part, const Camera& camera, bool normals, float invalid_value,
-                     const PixelSamples& samples_of, const std::string& name) {
+                     const PixelSamples& samples_of, const std::string& name, bool with_uv = false) {
     RangeViewBuilder builder(camera);
+    std::vector<Eigen::Vector2f> uv;  // in the order the samples are added
     const int dw = part.data.max.x - part.data.min.x + 1;
     std::vector<Sample> samples;
     for (int v = 0; v < camera.height; ++v) {
@@ -276,10 +292,13 @@ RangeView build_view(const PartContext& part, const Camera& camera, bool normals
                     builder.add_sample(s.depth, s.normal);
                 else
                     builder.add_sample(s.depth);
+                if (with_uv) uv.push_back(s.uv);
             }
         }
     }
-    return builder.finish(0, name);
+    RangeView view = builder.finish(0, name);
+    view.uv = std::move(uv);
+    return view;
 }
 
 // The names of the three normal channels with `prefix` ("" or "3."), if all exist.
@@ -302,12 +321,14 @@ RangeView read_deep_part(Imf::MultiPartInputFile& file, int index, const PartCon
     if (z_name.empty()) throw InputError(part.where + ": deep part has no depth channel 'Z'");
     std::array<std::string, 3> n_names;
     const bool normals = normal_channels(channels, "", n_names);
+    const bool with_uv = channels.findChannel("U") && channels.findChannel("V");
 
     const Imath::Box2i& dw = part.data;
     const size_t w = size_t(dw.max.x - dw.min.x + 1), pixels = w * size_t(dw.max.y - dw.min.y + 1);
     std::vector<unsigned> counts(pixels, 0);
     std::vector<float*> z_ptr(pixels, nullptr);
     std::array<std::vector<float*>, 3> n_ptr;
+    std::array<std::vector<float*>, 2> uv_ptr;
     Imf::DeepFrameBuffer fb;
     fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, origin_base(counts.data(), dw, sizeof(unsigned)), sizeof(unsigned),
                                          sizeof(unsigned) * w));
@@ -319,19 +340,30 @@ RangeView read_deep_part(Imf::MultiPartInputFile& file, int index, const PartCon
             fb.insert(n_names[c], Imf::DeepSlice(Imf::FLOAT, origin_base(n_ptr[c].data(), dw, sizeof(float*)),
                                                  sizeof(float*), sizeof(float*) * w, sizeof(float)));
         }
+    if (with_uv)
+        for (int c = 0; c < 2; ++c) {
+            uv_ptr[c].assign(pixels, nullptr);
+            fb.insert(c == 0 ? "U" : "V", Imf::DeepSlice(Imf::FLOAT, origin_base(uv_ptr[c].data(), dw, sizeof(float*)),
+                                                         sizeof(float*), sizeof(float*) * w, sizeof(float)));
+        }
 
     std::vector<float> z;
     std::array<std::vector<float>, 3> n;
+    std::array<std::vector<float>, 2> uv;
     auto allocate = [&] {
         const size_t total = std::accumulate(counts.begin(), counts.end(), size_t(0));
         z.resize(total);
         if (normals)
             for (auto& c : n) c.resize(total);
+        if (with_uv)
+            for (auto& c : uv) c.resize(total);
         size_t s = 0;
         for (size_t p = 0; p < pixels; s += counts[p], ++p) {
             z_ptr[p] = z.data() + s;
             if (normals)
                 for (int c = 0; c < 3; ++c) n_ptr[c][p] = n[c].data() + s;
+            if (with_uv)
+                for (int c = 0; c < 2; ++c) uv_ptr[c][p] = uv[c].data() + s;
         }
     };
     if (tiled) {
@@ -355,9 +387,10 @@ RangeView read_deep_part(Imf::MultiPartInputFile& file, int index, const PartCon
         part, camera, normals, invalid_value,
         [&](size_t p, std::vector<Sample>& out) {
             for (size_t s = first[p]; s < first[p + 1]; ++s)
-                out.push_back({z[s], normals ? Vec3f(n[0][s], n[1][s], n[2][s]) : Vec3f::Zero()});
+                out.push_back({z[s], normals ? Vec3f(n[0][s], n[1][s], n[2][s]) : Vec3f::Zero(),
+                               with_uv ? Eigen::Vector2f(uv[0][s], uv[1][s]) : Eigen::Vector2f::Zero()});
         },
-        name);
+        name, with_uv);
 }
 
 // A hit layer of a flat part: its depth channel and, if present, its normal channels.

@@ -24,8 +24,12 @@ struct RangeView {
     std::vector<uint32_t> sample_offset;
     std::vector<float> depth;    // per sample, in the camera's DepthKind
     std::vector<Vec3f> normal;   // per sample, world frame, unit, pointing out of the solid; empty if unknown
+    // Per sample, parametric coordinates (U, V) of the sample in a parametrization of its range image (not
+    // the pixel position; one parametric unit is one quad); NaN where a sample has none; empty if none.
+    std::vector<Eigen::Vector2f> uv;
 
     bool has_normals() const { return !normal.empty(); }
+    bool has_uv() const { return !uv.empty(); }
     int width() const { return camera.width; }
     int height() const { return camera.height; }
     size_t pixel_count() const { return size_t(camera.width) * size_t(camera.height); }
@@ -48,8 +52,8 @@ struct RangeView {
     // World position of sample s at pixel (u, v).
     Vec3 sample_point(int u, int v, size_t s) const { return camera.world_point(u, v, depth[s]); }
 
-    // Checks the internal invariants (offsets monotone and sized, depths finite and sorted, normals unit);
-    // throws InputError naming `where` if violated.
+    // Checks the internal invariants (offsets monotone and sized, depths finite and sorted, normals unit, uv
+    // sized like the depths); throws InputError naming `where` if violated.
     void validate(const std::string& where) const;
 };
 

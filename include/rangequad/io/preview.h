@@ -14,10 +14,14 @@ struct PreviewOptions {
     PreviewShading shading = PreviewShading::Normal;  // Normal: RGB from the world normal; Depth: grey ramp
     int tile_size = 160;        // pixels of the longer side of each tile (images are resampled)
     int max_layers = 4;         // per view, the first layers are shown side by side; 0 = all
+    // Views with parametric coordinates (RangeView::uv): a checkerboard of their integer grid over the
+    // shading, cells of one parametric unit, those with odd floor(U) + floor(V) darkened.
+    bool uv_checkerboard = true;
 };
 
 // One tile per range image (view, layer), views as rows, labelled by view and layer index; missing samples
-// are drawn in a neutral background colour. Written atomically. Throws IoError.
+// are drawn in a neutral background colour, samples with NaN uv without the checkerboard. Written
+// atomically. Throws IoError.
 void write_preview_png(const RangeImageSet& set, const std::string& path, const PreviewOptions& options = {});
 
 // Writes an 8-bit RGB image (rgb has 3 * width * height bytes, rows from the top). Atomic. Throws IoError.
