@@ -52,7 +52,7 @@ target_link_libraries(rangequad_lib
   PRIVATE OpenVDB::openvdb embree OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json
           ZLIB::ZLIB Threads::Threads)
 if(RANGEQUAD_HAVE_CHOLMOD)
-  # Private: only src/field/cross_field.cpp includes it.
+  # Private: only the .cpp files of the sparse factorizations (field, param) include it.
   target_link_libraries(rangequad_lib PRIVATE SuiteSparse::CHOLMOD)
   target_compile_definitions(rangequad_lib PRIVATE RANGEQUAD_HAVE_CHOLMOD=1)
 endif()
