@@ -91,10 +91,11 @@ private:
 // Solves the reduced system with some unknowns held, by conjugate gradients preconditioned by a
 // factorization or a multigrid hierarchy of M with the unknowns held *when it was built*. Holding more
 // unknowns later changes the matrix by a low-rank term, which such a stale preconditioner turns into
-// outlying eigenvalues, one or so per newly held unknown: CG still converges but slows down. A stale
-// preconditioner is therefore allowed max(kStaleMinimum, kStaleFactor x the iterations of the last solve
-// after a build) iterations; beyond that it is rebuilt for the unknowns held now and CG continues from where
-// it stopped. A multigrid that does not converge at all falls back to a factorization.
+// outlying eigenvalues, one or so per newly held unknown: CG still converges but slows down. A converged
+// solve therefore rebuilds first when most held unknowns are new since the build, and otherwise allows a
+// stale preconditioner max(kStaleMinimum, kStaleFactor x the iterations of the first solve after the build)
+// iterations, beyond which it is rebuilt for the unknowns held now and CG continues from where it stopped.
+// A multigrid that does not converge at all falls back to a factorization.
 class ReducedSolver {
 public:
     static constexpr int kStaleMinimum = 20, kStaleFactor = 1;
@@ -116,7 +117,9 @@ public:
     }
 
     void solve(Eigen::VectorXd& y, const std::vector<uint8_t>& fixed, double tolerance) {
-        if (!preconditioner_) build(fixed);
+        // Most of the held unknowns new since the build: rebuild right away.
+        const auto held = size_t(std::count(fixed.begin(), fixed.end(), uint8_t(1)));
+        if (!preconditioner_ || held > 2 * held_when_built_ + kStaleMinimum) build(fixed);
         if (fixed != built_for_) {
             const int cap = std::min(options_.cg_max_iterations, std::max(kStaleMinimum, kStaleFactor * fresh_iterations_));
             if (run(y, fixed, tolerance, cap).converged) return;
@@ -174,6 +177,7 @@ private:
             preconditioner_ = std::make_unique<DirectPreconditioner>(*factor_);
         }
         built_for_ = fixed;
+        held_when_built_ = size_t(std::count(fixed.begin(), fixed.end(), uint8_t(1)));
         fresh_ = true;
     }
 
@@ -186,6 +190,7 @@ private:
     std::unique_ptr<SparseCholesky> factor_;
     std::unique_ptr<Preconditioner> preconditioner_;
     std::vector<uint8_t> built_for_;
+    size_t held_when_built_ = 0;
     bool fresh_ = false;          // no solve since the last build
     int fresh_iterations_ = 0;    // iterations of the first solve after the last build
 };

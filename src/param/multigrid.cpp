@@ -218,11 +218,11 @@ struct HubScratch {
 };
 
 void hub_column(const SparseMatrix& A, const Eigen::VectorXd& inv_diagonal, int h, const std::vector<uint8_t>& excluded,
-                const MultigridOptions& o, HubScratch& s, std::vector<std::pair<int, double>>& column) {
+                int rings, const MultigridOptions& o, HubScratch& s, std::vector<std::pair<int, double>>& column) {
     s.nodes.clear();
     s.local[size_t(h)] = -2;
     size_t ring_begin = 0;
-    for (int ring = 0; ring < o.hub_rings; ++ring) {
+    for (int ring = 0; ring < rings; ++ring) {
         const size_t ring_end = s.nodes.size();
         auto visit = [&](int from) {
             for (SparseMatrix::InnerIterator it(A, from); it; ++it) {
@@ -302,7 +302,8 @@ void hub_column(const SparseMatrix& A, const Eigen::VectorXd& inv_diagonal, int 
 // Smoothed-aggregation prolongator: (I - omega D^-1 A) T for the ordinary aggregates, the hub columns for the
 // singletons.
 SparseMatrix prolongator(const SparseMatrix& A, const Eigen::VectorXd& inv_diagonal, double lambda_max,
-                         const Aggregation& agg, const MultigridOptions& o, std::vector<uint8_t>& coarse_hub) {
+                         const Aggregation& agg, int rings, const MultigridOptions& o,
+                         std::vector<uint8_t>& coarse_hub) {
     const Eigen::Index n = A.rows();
     std::vector<int> count(size_t(agg.count) + 1, 0);
     for (Eigen::Index i = 0; i < n; ++i)
@@ -351,7 +352,7 @@ SparseMatrix prolongator(const SparseMatrix& A, const Eigen::VectorXd& inv_diago
     std::vector<std::vector<std::pair<int, double>>> hub_columns(hubs.size());
     tbb::enumerable_thread_specific<HubScratch> scratch([n] { return HubScratch(n); });
     tbb::parallel_for(size_t(0), hubs.size(), [&](size_t k) {
-        hub_column(A, inv_diagonal, hubs[k], excluded, o, scratch.local(), hub_columns[k]);
+        hub_column(A, inv_diagonal, hubs[k], excluded, rings, o, scratch.local(), hub_columns[k]);
     });
     std::vector<int> outer(size_t(P.cols()) + 1, 0);
     for (Eigen::Index c = 0; c < P.cols(); ++c) {
@@ -425,7 +426,8 @@ Multigrid::Multigrid(const SparseMatrix& A, const MultigridOptions& options) : o
         if (agg.count == 0 || double(agg.count) > kStalledCoarsening * double(n)) break;
         if (level == 0) hubs_ = size_t(std::count(hub.begin(), hub.end(), uint8_t(1)));
         std::vector<uint8_t> coarse_hub;
-        current.P = prolongator(M, current.inv_diagonal, current.lambda_max, agg, options_, coarse_hub);
+        const int rings = level == 0 ? options_.hub_rings : 1;
+        current.P = prolongator(M, current.inv_diagonal, current.lambda_max, agg, rings, options_, coarse_hub);
         current.P_rows = current.P;
         hub.swap(coarse_hub);
     }

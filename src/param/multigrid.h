@@ -38,7 +38,7 @@ struct MultigridOptions {
     size_t coarsest_size = 2000;
     int chebyshev_degree = 2;   // per pre- and post-smoothing
     int max_levels = 25;
-    int hub_rings = 3;          // neighbourhood of a hub's basis vector
+    int hub_rings = 8;          // neighbourhood of a hub's basis vector on the finest level (1 on the others)
     int hub_iterations = 10;    // conjugate-gradient iterations of its local extension
     int eigenvalue_iterations = 12;  // power iterations estimating each level's largest eigenvalue
 };
