@@ -373,6 +373,34 @@ TEST(MixedIntegerSolver, InvalidProblemsThrowNamingTheCulprit) {
         const Eigen::VectorXd x = solve_mixed_integer(q);
         EXPECT_LT((x - Eigen::VectorXd::Constant(5, 0.5)).norm(), 1e-12);
     }
+    {
+        // A 60 x 60 grid Laplacian without a gauge: round-off leaves its last pivot slightly positive, which
+        // the factorization alone accepts. Both solvers report it.
+        const int g = 60;
+        std::vector<Eigen::Triplet<double>> t;
+        for (int i = 0; i < g; ++i)
+            for (int j = 0; j < g; ++j)
+                for (int d = 0; d < 2; ++d) {
+                    const int p = i * g + j, q2 = d ? p + g : p + 1;
+                    if ((d == 0 && j + 1 == g) || (d == 1 && i + 1 == g)) continue;
+                    const double w = 1.0 + 0.5 * ((i * 7 + j) % 3);
+                    t.insert(t.end(), {{p, p, w}, {q2, q2, w}, {p, q2, -w}, {q2, p, -w}});
+                }
+        MixedIntegerProblem q;
+        q.A.resize(g * g, g * g);
+        q.A.setFromTriplets(t.begin(), t.end());
+        q.b = Eigen::VectorXd::Zero(g * g);
+        q.b[0] = 1.0;
+        q.b[g * g - 1] = -1.0;
+        for (const MixedIntegerOptions& o : {direct_options(), multigrid_options()}) {
+            try {
+                solve_mixed_integer(q, o);
+                ADD_FAILURE() << "singular grid Laplacian accepted";
+            } catch (const std::invalid_argument& e) {
+                EXPECT_NE(std::string(e.what()).find("singular"), std::string::npos) << e.what();
+            }
+        }
+    }
 }
 
 TEST(MixedIntegerSolver, RoundsStayWithinTheBound) {

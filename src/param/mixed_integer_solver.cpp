@@ -157,6 +157,7 @@ private:
             try {
                 MultigridOptions mo;
                 mo.coarsest_size = options_.multigrid_coarsest_size;
+                mo.singular_pivot_ratio = options_.singular_pivot_ratio;
                 auto mg = std::make_unique<Multigrid>(matrix, mo);
                 ++stats_.multigrid_builds;
                 stats_.used_multigrid = true;

@@ -432,7 +432,7 @@ Multigrid::Multigrid(const SparseMatrix& A, const MultigridOptions& options) : o
         hub.swap(coarse_hub);
     }
     const SparseMatrix& coarsest = *levels_.back()->A;
-    if (!coarsest_.factorize(coarsest, 1e-15))
+    if (!coarsest_.factorize(coarsest, options_.singular_pivot_ratio))
         throw SolverError("multigrid: the coarsest level (" + std::to_string(coarsest.rows()) +
                           " unknowns) is not positive definite");
 }

@@ -41,6 +41,7 @@ struct MultigridOptions {
     int hub_rings = 8;          // neighbourhood of a hub's basis vector on the finest level (1 on the others)
     int hub_iterations = 10;    // conjugate-gradient iterations of its local extension
     int eigenvalue_iterations = 12;  // power iterations estimating each level's largest eigenvalue
+    double singular_pivot_ratio = 1e-10;  // of the coarsest level's factorization (see SparseCholesky)
 };
 
 class Multigrid : public Preconditioner {

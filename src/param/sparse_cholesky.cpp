@@ -26,7 +26,8 @@ struct SparseCholesky::Impl {
 };
 
 SparseCholesky::SparseCholesky() : impl_(std::make_unique<Impl>()) {
-    // One thread of a reference BLAS: deterministic. (CHOLMOD's own choice of AMD or METIS ordering.)
+    // CHOLMOD's own choice of AMD or METIS ordering. Failures are reported by factorize(): no printing.
+    impl_->llt.cholmod().print = 0;
 }
 
 bool SparseCholesky::factorize(const SparseMatrix& M, double singular_ratio) {

@@ -84,8 +84,10 @@ struct MixedIntegerOptions {
     size_t direct_max_unknowns = 40000;
     size_t multigrid_coarsest_size = 2000;  // multigrid levels are coarsened down to about this many unknowns
     // The Cholesky factorization declares the reduced system singular when its smallest pivot falls below
-    // this fraction of its largest (a well-posed system has a ratio above 1 / condition number).
-    double singular_pivot_ratio = 1e-13;
+    // this fraction of its largest. A well-posed system has a ratio above 1 / condition number (0.04 for a
+    // gauge-fixed 300 x 300 grid Laplacian, 3e-7 with a 1e6 times stiffer gauge); round-off leaves a singular
+    // one at about n * 1e-17 (8e-13 for that grid without gauge), which CHOLMOD does not reject by itself.
+    double singular_pivot_ratio = 1e-10;
 };
 
 struct MixedIntegerStats {
