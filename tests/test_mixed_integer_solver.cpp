@@ -461,7 +461,7 @@ TEST(MixedIntegerSolver, MultigridAndDirectAgreeOnATiledAtlas) {
     EXPECT_LT((xd - xm).lpNorm<Eigen::Infinity>(), 1e-6);
     EXPECT_NEAR(sd.energy, sm.energy, 1e-9 * std::abs(sd.energy));
     // The free translations' basis vectors (multigrid.h, hubs) keep CG fast: without them the same solve
-    // takes about twice as many iterations (62).
+    // takes more than twice as many iterations (86 instead of 37).
     EXPECT_LE(sm.cg_iterations, 60);
     std::printf("[          ] %zu unknowns: multigrid %zu levels, %d CG iterations\n", sm.reduced_variables,
                 sm.multigrid_levels, sm.cg_iterations);

@@ -36,7 +36,7 @@ using SparseMatrixRows = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 struct MultigridOptions {
     double strength = 0.08;     // theta of the strong-coupling test
     size_t coarsest_size = 2000;
-    int chebyshev_degree = 2;   // per pre- and post-smoothing
+    int chebyshev_degree = 1;   // per pre- and post-smoothing (2 takes ~15% fewer iterations, each ~60% dearer)
     int max_levels = 25;
     int hub_rings = 8;          // neighbourhood of a hub's basis vector on the finest level (1 on the others)
     int hub_iterations = 10;    // conjugate-gradient iterations of its local extension

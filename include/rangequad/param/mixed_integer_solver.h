@@ -33,7 +33,7 @@
 // Cost, measured on parametrization-like problems (tests/mixed_integer_problems.h) on 2 shared cores: the
 // multigrid's CG iterations grow with the number of free integer *translations*, each of which couples
 // weakly to a whole seam and makes a near-null mode of the energy that the hierarchy only approximates
-// (about 20 iterations without them, 55 with 80 of them on 90k unknowns, 100 with 360 on 300k); a direct
+// (about 20 iterations without them, 40-55 with 80 of them on 90k unknowns, 65-80 with 360 on 300k); a direct
 // factorization of a surface-like system costs about n^1.5 (1 s for 90k, 7 s for 300k unknowns with the
 // reference BLAS of Debian; an optimised BLAS is several times faster).
 #include <cstddef>
