@@ -319,6 +319,22 @@ TEST(MixedIntegerSolver, DependentConstraintsAreDropped) {
     EXPECT_LT((x - truth).norm(), 1e-9 * (1.0 + truth.norm()));
 }
 
+TEST(MixedIntegerSolver, ConstraintsThatDetermineEverything) {
+    // x0 = 1, x0 + x1 = 3, integer t2 with t2 - x1 = 0: no unknown left to solve for.
+    MixedIntegerProblem p;
+    p.A = (Eigen::MatrixXd(3, 3) << 2, -1, 0, -1, 2, -1, 0, -1, 2).finished().sparseView();
+    p.b = Eigen::VectorXd::Ones(3);
+    p.integer_variables = {2};
+    p.constraints.push_back({{{0, 1.0}}, 1.0});
+    p.constraints.push_back({{{0, 1.0}, {1, 1.0}}, 3.0});
+    p.constraints.push_back({{{2, 1.0}, {1, -1.0}}, 0.0});
+    MixedIntegerStats stats;
+    const Eigen::VectorXd x = solve_mixed_integer(p, {}, &stats);
+    EXPECT_EQ(stats.reduced_variables, 0u);
+    EXPECT_EQ(x, Eigen::Vector3d(1.0, 2.0, 2.0));
+    EXPECT_NEAR(stats.energy, energy_of(p, x), 1e-12);
+}
+
 TEST(MixedIntegerSolver, InvalidProblemsThrowNamingTheCulprit) {
     MixedIntegerProblem p;
     p.A = Eigen::MatrixXd::Identity(4, 4).sparseView();

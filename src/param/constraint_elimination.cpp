@@ -48,8 +48,6 @@ std::string constraint_name(size_t index) {
     return "solve_mixed_integer: constraint " + std::to_string(index);
 }
 
-double round_half_away(double v) { return std::round(v); }
-
 class Eliminator {
 public:
     Eliminator(size_t n, const std::vector<uint8_t>& is_integer, std::vector<uint32_t> occurrences, bool integral)
@@ -252,7 +250,7 @@ private:
         reduced.reserve(row.size());
         for (size_t j = 0; j < row.size(); ++j) {
             if (j == i) continue;
-            const double q = round_half_away(row[j].coef / ci);
+            const double q = std::round(row[j].coef / ci);
             if (q != 0.0) pr.expr.push_back({row[j].var, -q});
             const double r = row[j].coef - q * ci;
             if (r != 0.0) reduced.push_back({row[j].var, r});

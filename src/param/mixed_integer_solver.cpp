@@ -238,6 +238,16 @@ double energy(const SparseMatrix& A, const Eigen::VectorXd& b, const Eigen::Vect
     return 0.5 * dot(x, Ax) - dot(b, x);
 }
 
+double max_constraint_residual(const std::vector<LinearConstraint>& constraints, const Eigen::VectorXd& x) {
+    double worst = 0.0;
+    for (const LinearConstraint& row : constraints) {
+        double s = -row.rhs;
+        for (const auto& [v, c] : row.terms) s += c * x[v];
+        worst = std::max(worst, std::abs(s));
+    }
+    return worst;
+}
+
 }  // namespace
 
 Eigen::VectorXd solve_mixed_integer(const MixedIntegerProblem& problem, const MixedIntegerOptions& options,
@@ -289,6 +299,14 @@ Eigen::VectorXd solve_mixed_integer(const MixedIntegerProblem& problem, const Mi
         }
     }
     stats.seconds_assembly = seconds_since(t0);
+
+    if (m == 0) {  // the constraints determine everything
+        const Eigen::VectorXd x = elim.p0;
+        stats.energy_relaxed = stats.energy = energy(A, problem.b, x);
+        stats.constraint_residual_max = max_constraint_residual(problem.constraints, x);
+        if (stats_out) *stats_out = stats;
+        return x;
+    }
 
     // 2. The relaxed solve.
     t0 = Clock::now();
@@ -366,11 +384,7 @@ Eigen::VectorXd solve_mixed_integer(const MixedIntegerProblem& problem, const Mi
                 throw std::logic_error("solve_mixed_integer: internal error: integer variable " + std::to_string(v) +
                                        " came out as " + std::to_string(x[v]));
     stats.energy = rounding ? energy(A, problem.b, x) : stats.energy_relaxed;
-    for (const LinearConstraint& row : problem.constraints) {
-        double s = -row.rhs;
-        for (const auto& [v, c] : row.terms) s += c * x[v];
-        stats.constraint_residual_max = std::max(stats.constraint_residual_max, std::abs(s));
-    }
+    stats.constraint_residual_max = max_constraint_residual(problem.constraints, x);
     if (stats_out) *stats_out = stats;
     return x;
 }

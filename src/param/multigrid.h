@@ -7,13 +7,18 @@
 // coupling to the node it joined through attractive (the quarter-turn transitions of a parametrization
 // couple u with -v). The tentative prolongator is smoothed by one damped Jacobi step, the coarse matrix is
 // the Galerkin product P^T A P, and the coarsest level is factored. Smoothing: Chebyshev polynomials in
-// D^-1 A. Unknowns with no coupling at all are left to the smoother.
+// D^-1 A over [lambda_max / 30, lambda_max], lambda_max from power iterations (Gershgorin's bound, the
+// usual safe choice, is dominated by the hubs' rows and leaves the ordinary unknowns under-smoothed).
+// Unknowns with no coupling at all (held ones) are left to the smoother.
 //
-// Hubs: an unknown coupled to many others but strongly to none (an integer translation, coupled weakly to
-// every vertex along its seam) keeps a coarse unknown of its own, whose basis vector is not one Jacobi step
-// but its energy-minimising extension into a few rings of its neighbourhood (zero beyond): a unit jump of the
-// translation carries the vertices next to the seam along. With the one-step basis the coarse levels miss
-// that mode and conjugate gradients need some ten times more iterations.
+// Hubs: unknowns coupled to more than 4 times the median number of others (an integer translation is coupled
+// weakly to every vertex along its seam) keep a coarse unknown of their own on every level. Its basis vector
+// on the finest level is not one Jacobi step but the unknown's energy-minimising extension into 8 rings of
+// its neighbourhood (zero beyond): a unit jump of the translation carries the vertices next to the seam
+// along. A translation's mode is nearly in the energy's null space (the compensated energy is 1-5% of the
+// raw one) and global, so the hierarchy still only approximates it: each free translation costs CG some
+// iterations (on a 26k-unknown test atlas, 37 iterations instead of 86 without this treatment; about 20
+// without free translations at all).
 //
 // Construction and application are deterministic whatever the thread count. Not thread-safe: apply() uses
 // the hierarchy's scratch vectors.

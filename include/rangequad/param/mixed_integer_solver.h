@@ -30,12 +30,15 @@
 // Deterministic: the same problem gives the same x bit for bit whatever the thread count (TBB loops write
 // disjoint entries and reduce in a fixed order; CHOLMOD runs on one thread of the BLAS).
 //
-// Cost, measured on parametrization-like problems (tests/mixed_integer_problems.h) on 2 shared cores: the
-// multigrid's CG iterations grow with the number of free integer *translations*, each of which couples
-// weakly to a whole seam and makes a near-null mode of the energy that the hierarchy only approximates
-// (about 20 iterations without them, 40-55 with 80 of them on 90k unknowns, 65-80 with 360 on 300k); a direct
-// factorization of a surface-like system costs about n^1.5 (1 s for 90k, 7 s for 300k unknowns with the
-// reference BLAS of Debian; an optimised BLAS is several times faster).
+// Cost, measured on parametrization-like problems (tests/mixed_integer_problems.h) on 2 cores shared with
+// other work (load 4-6): 90k unknowns and 500 integers in about 3 s, 320k unknowns and 1500-5000 integers
+// in 13-15 s (setup of the hierarchy ~2.5 s, twice; relaxed solve ~70 CG iterations; 12 rounds of 8; final
+// solve ~17). The multigrid's iterations grow with the number of free integer *translations*: each couples
+// weakly to a whole seam and makes a near-null mode of the energy (its compensated energy is 1-5% of its
+// own) that the hierarchy only approximates (about 20 iterations without them, 35-55 with 80 of them on
+// 90k unknowns, 65-80 with 360 on 300k). A direct factorization of a surface-like system costs about n^1.5
+// (1 s for 90k, 7 s for 300k unknowns with Debian's reference BLAS; an optimised BLAS is several times
+// faster), and each CG iteration it preconditions costs two triangular solves.
 #include <cstddef>
 #include <cstdint>
 #include <utility>
