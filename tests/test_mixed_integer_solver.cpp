@@ -319,6 +319,22 @@ TEST(MixedIntegerSolver, DependentConstraintsAreDropped) {
     EXPECT_LT((x - truth).norm(), 1e-9 * (1.0 + truth.norm()));
 }
 
+TEST(MixedIntegerSolver, ConstraintsThatDetermineEverything) {
+    // x0 = 1, x0 + x1 = 3, integer t2 with t2 - x1 = 0: no unknown left to solve for.
+    MixedIntegerProblem p;
+    p.A = (Eigen::MatrixXd(3, 3) << 2, -1, 0, -1, 2, -1, 0, -1, 2).finished().sparseView();
+    p.b = Eigen::VectorXd::Ones(3);
+    p.integer_variables = {2};
+    p.constraints.push_back({{{0, 1.0}}, 1.0});
+    p.constraints.push_back({{{0, 1.0}, {1, 1.0}}, 3.0});
+    p.constraints.push_back({{{2, 1.0}, {1, -1.0}}, 0.0});
+    MixedIntegerStats stats;
+    const Eigen::VectorXd x = solve_mixed_integer(p, {}, &stats);
+    EXPECT_EQ(stats.reduced_variables, 0u);
+    EXPECT_EQ(x, Eigen::Vector3d(1.0, 2.0, 2.0));
+    EXPECT_NEAR(stats.energy, energy_of(p, x), 1e-12);
+}
+
 TEST(MixedIntegerSolver, InvalidProblemsThrowNamingTheCulprit) {
     MixedIntegerProblem p;
     p.A = Eigen::MatrixXd::Identity(4, 4).sparseView();
@@ -372,6 +388,34 @@ TEST(MixedIntegerSolver, InvalidProblemsThrowNamingTheCulprit) {
         q.constraints.push_back({{{2, 1.0}}, 0.5});  // gauge fixed: fine
         const Eigen::VectorXd x = solve_mixed_integer(q);
         EXPECT_LT((x - Eigen::VectorXd::Constant(5, 0.5)).norm(), 1e-12);
+    }
+    {
+        // A 60 x 60 grid Laplacian without a gauge: round-off leaves its last pivot slightly positive, which
+        // the factorization alone accepts. Both solvers report it.
+        const int g = 60;
+        std::vector<Eigen::Triplet<double>> t;
+        for (int i = 0; i < g; ++i)
+            for (int j = 0; j < g; ++j)
+                for (int d = 0; d < 2; ++d) {
+                    const int p = i * g + j, q2 = d ? p + g : p + 1;
+                    if ((d == 0 && j + 1 == g) || (d == 1 && i + 1 == g)) continue;
+                    const double w = 1.0 + 0.5 * ((i * 7 + j) % 3);
+                    t.insert(t.end(), {{p, p, w}, {q2, q2, w}, {p, q2, -w}, {q2, p, -w}});
+                }
+        MixedIntegerProblem q;
+        q.A.resize(g * g, g * g);
+        q.A.setFromTriplets(t.begin(), t.end());
+        q.b = Eigen::VectorXd::Zero(g * g);
+        q.b[0] = 1.0;
+        q.b[g * g - 1] = -1.0;
+        for (const MixedIntegerOptions& o : {direct_options(), multigrid_options()}) {
+            try {
+                solve_mixed_integer(q, o);
+                ADD_FAILURE() << "singular grid Laplacian accepted";
+            } catch (const std::invalid_argument& e) {
+                EXPECT_NE(std::string(e.what()).find("singular"), std::string::npos) << e.what();
+            }
+        }
     }
 }
 
@@ -432,6 +476,9 @@ TEST(MixedIntegerSolver, MultigridAndDirectAgreeOnATiledAtlas) {
     EXPECT_GE(sm.multigrid_levels, 2u);
     EXPECT_LT((xd - xm).lpNorm<Eigen::Infinity>(), 1e-6);
     EXPECT_NEAR(sd.energy, sm.energy, 1e-9 * std::abs(sd.energy));
+    // The free translations' basis vectors (multigrid.h, hubs) keep CG fast: without them the same solve
+    // takes more than twice as many iterations (86 instead of 37).
+    EXPECT_LE(sm.cg_iterations, 60);
     std::printf("[          ] %zu unknowns: multigrid %zu levels, %d CG iterations\n", sm.reduced_variables,
                 sm.multigrid_levels, sm.cg_iterations);
 }

@@ -91,10 +91,11 @@ private:
 // Solves the reduced system with some unknowns held, by conjugate gradients preconditioned by a
 // factorization or a multigrid hierarchy of M with the unknowns held *when it was built*. Holding more
 // unknowns later changes the matrix by a low-rank term, which such a stale preconditioner turns into
-// outlying eigenvalues, one or so per newly held unknown: CG still converges but slows down. A stale
-// preconditioner is therefore allowed max(kStaleMinimum, kStaleFactor x the iterations of the last solve
-// after a build) iterations; beyond that it is rebuilt for the unknowns held now and CG continues from where
-// it stopped. A multigrid that does not converge at all falls back to a factorization.
+// outlying eigenvalues, one or so per newly held unknown: CG still converges but slows down. A converged
+// solve therefore rebuilds first when most held unknowns are new since the build, and otherwise allows a
+// stale preconditioner max(kStaleMinimum, kStaleFactor x the iterations of the first solve after the build)
+// iterations, beyond which it is rebuilt for the unknowns held now and CG continues from where it stopped.
+// A multigrid that does not converge at all falls back to a factorization.
 class ReducedSolver {
 public:
     static constexpr int kStaleMinimum = 20, kStaleFactor = 1;
@@ -116,7 +117,9 @@ public:
     }
 
     void solve(Eigen::VectorXd& y, const std::vector<uint8_t>& fixed, double tolerance) {
-        if (!preconditioner_) build(fixed);
+        // Most of the held unknowns new since the build: rebuild right away.
+        const auto held = size_t(std::count(fixed.begin(), fixed.end(), uint8_t(1)));
+        if (!preconditioner_ || held > 2 * held_when_built_ + kStaleMinimum) build(fixed);
         if (fixed != built_for_) {
             const int cap = std::min(options_.cg_max_iterations, std::max(kStaleMinimum, kStaleFactor * fresh_iterations_));
             if (run(y, fixed, tolerance, cap).converged) return;
@@ -154,6 +157,7 @@ private:
             try {
                 MultigridOptions mo;
                 mo.coarsest_size = options_.multigrid_coarsest_size;
+                mo.singular_pivot_ratio = options_.singular_pivot_ratio;
                 auto mg = std::make_unique<Multigrid>(matrix, mo);
                 ++stats_.multigrid_builds;
                 stats_.used_multigrid = true;
@@ -174,6 +178,7 @@ private:
             preconditioner_ = std::make_unique<DirectPreconditioner>(*factor_);
         }
         built_for_ = fixed;
+        held_when_built_ = size_t(std::count(fixed.begin(), fixed.end(), uint8_t(1)));
         fresh_ = true;
     }
 
@@ -186,6 +191,7 @@ private:
     std::unique_ptr<SparseCholesky> factor_;
     std::unique_ptr<Preconditioner> preconditioner_;
     std::vector<uint8_t> built_for_;
+    size_t held_when_built_ = 0;
     bool fresh_ = false;          // no solve since the last build
     int fresh_iterations_ = 0;    // iterations of the first solve after the last build
 };
@@ -230,6 +236,16 @@ double energy(const SparseMatrix& A, const Eigen::VectorXd& b, const Eigen::Vect
     Eigen::VectorXd Ax;
     multiply_symmetric(A, x, Ax);
     return 0.5 * dot(x, Ax) - dot(b, x);
+}
+
+double max_constraint_residual(const std::vector<LinearConstraint>& constraints, const Eigen::VectorXd& x) {
+    double worst = 0.0;
+    for (const LinearConstraint& row : constraints) {
+        double s = -row.rhs;
+        for (const auto& [v, c] : row.terms) s += c * x[v];
+        worst = std::max(worst, std::abs(s));
+    }
+    return worst;
 }
 
 }  // namespace
@@ -283,6 +299,14 @@ Eigen::VectorXd solve_mixed_integer(const MixedIntegerProblem& problem, const Mi
         }
     }
     stats.seconds_assembly = seconds_since(t0);
+
+    if (m == 0) {  // the constraints determine everything
+        const Eigen::VectorXd x = elim.p0;
+        stats.energy_relaxed = stats.energy = energy(A, problem.b, x);
+        stats.constraint_residual_max = max_constraint_residual(problem.constraints, x);
+        if (stats_out) *stats_out = stats;
+        return x;
+    }
 
     // 2. The relaxed solve.
     t0 = Clock::now();
@@ -360,11 +384,7 @@ Eigen::VectorXd solve_mixed_integer(const MixedIntegerProblem& problem, const Mi
                 throw std::logic_error("solve_mixed_integer: internal error: integer variable " + std::to_string(v) +
                                        " came out as " + std::to_string(x[v]));
     stats.energy = rounding ? energy(A, problem.b, x) : stats.energy_relaxed;
-    for (const LinearConstraint& row : problem.constraints) {
-        double s = -row.rhs;
-        for (const auto& [v, c] : row.terms) s += c * x[v];
-        stats.constraint_residual_max = std::max(stats.constraint_residual_max, std::abs(s));
-    }
+    stats.constraint_residual_max = max_constraint_residual(problem.constraints, x);
     if (stats_out) *stats_out = stats;
     return x;
 }
