@@ -3,6 +3,42 @@
 // QEx, Ebke et al. 2013, is): the integer grid of the parametrization, found in every range image, traced
 // along iso-lines within and across images, merged into one polygon mesh. No triangle mesh of the surface is
 // reconstructed: quads come from the range images' own parametrization.
+//
+// How, and why this way:
+// 1. Exact charts. Coordinates go to fixed point (2^-20 quad units), values within snap_tolerance of an
+//    integer snap to it, and every vertex of a range image takes one copy's value propagated around its fan
+//    through the same-image transitions, so all copies agree bit for bit; a closed fan whose transitions
+//    compose to a rotation is a singular vertex and is put on the rotation's fixed point (an integer point).
+//    Transitions (quarter turns plus integer translations) are then exact, and every topological decision
+//    below is an exact integer orientation test. Flipped and degenerate triangles, and fans whose summed
+//    parametric angle disagrees with their rotation, are set aside with the triangles around them that cover
+//    the same parametric area: the surface there is taken from the other images that see it (with 26 views
+//    every point is in several), rather than untangled inside one image.
+// 2. Grid points: the integer points of each remaining triangle, one per image for a point on a shared edge
+//    (the smaller triangle makes it) or a vertex (the fan's smallest triangle).
+// 3. Vertices: grid points of different images are one vertex when a cross-image edge maps one's integer
+//    coordinates exactly onto the other's and they are within merge_distance in 3D. Only overlap edges are
+//    followed (the atlas never overlaps opposite sheets), so two sheets of a thin wall are never joined.
+//    Links apply in order of 3D distance, never putting two points of one image in one vertex.
+// 4. Edges: from each vertex, in each of its directions (4, or the 3 / 5 of a singular vertex's fan), the
+//    iso-line is traced to the next grid point: across the triangles of one image through their
+//    transitions (so cuts inside an image are crossed), and where that image ends, or a fold was set aside,
+//    on in an overlapping image through the cross-image transition (the line u = U continues as u' = U',
+//    both integers, so it ends at that image's copy of the same grid point). The line is shifted
+//    infinitesimally off every vertex (symbolic perturbation), so each crossing is decided exactly. Tracing
+//    across images is what closes quads that straddle image boundaries: no quad needs to lie in one image.
+// 5. Faces: the half-edge v -> w pairs with w's edge back (by the arrival direction through the charts'
+//    rotations, or by target at singular vertices); the face left of it continues with w's next edge
+//    clockwise from the way back. Each half-edge is in at most one face, so no face is emitted twice; faces
+//    repeating a corner or a directed edge are rejected. Because faces are built from the merged vertices'
+//    edges rather than collected per image, a quad seen by several images is one face by construction.
+// 6. Positions: the average of a vertex's grid points, moved onto the surface by SceneSource::closest_point
+//    when a source with a distance is given. Faces are counter-clockwise seen from outside: atlas triangles
+//    face their camera (outward) and the parametrization preserves orientation.
+// Problems (traces that end nowhere, unpaired edges, rejected faces, boundary loops, non-manifold vertices,
+// singular vertices off the grid) are reported with 3D positions; extraction itself never throws for them.
+//
+// Deterministic: the result does not depend on the number of threads.
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -18,6 +54,8 @@ struct QuadExtractionOptions {
     // Two grid points with the same integer coordinates under the transitions are one vertex only if they are
     // also this close in 3D, in quad sizes (so two sheets of a thin wall are never joined).
     double merge_distance = 0.5;
+    // Parametric coordinates this close to an integer (quad units) are that integer.
+    double snap_tolerance = 1e-6;
     // Move each output vertex onto the true surface (SceneSource::closest_point) when a source is given.
     bool snap_to_surface = true;
     bool write_uv = false;          // fill PolyMesh::uv with each vertex's parametric coordinates
@@ -32,12 +70,19 @@ struct ExtractionProblem {
 
 struct QuadExtractionStats {
     size_t grid_points = 0;         // integer points found in triangles (all images, before merging)
-    size_t vertices = 0;            // after merging
+    size_t vertices = 0;            // after merging (those used by faces)
     size_t traced_edges = 0;
     size_t failed_traces = 0;
+    size_t unpaired_edges = 0;      // traced, but the vertex reached has no unique edge back
     size_t quads = 0, triangles = 0, pentagons = 0, other_faces = 0;
     size_t rejected_faces = 0;      // faces that would have made the mesh non-manifold
-    double seconds = 0.0;
+    size_t boundary_loops = 0;
+    size_t nonmanifold_vertices = 0;
+    size_t singular_vertices = 0;   // closed fans with a non-zero rotation, over all images
+    size_t set_aside_triangles = 0; // flipped, degenerate, or near a fold (left to other images)
+    size_t merge_links = 0;         // cross-image identifications applied
+    double seconds = 0.0;           // in all; then per step
+    double seconds_charts = 0.0, seconds_grid_points = 0.0, seconds_merge = 0.0, seconds_faces = 0.0;
 };
 
 struct QuadExtraction {
@@ -47,6 +92,8 @@ struct QuadExtraction {
 };
 
 // `surface` may be null (positions are then the average of the vertex's images).
+// Throws InputError if the parametrization does not fit the atlas (array sizes, edge ids) or its quad_size
+// is not positive, or for invalid options.
 QuadExtraction extract_quads(const Atlas& atlas, const Parametrization& param, const SceneSource* surface,
                              const QuadExtractionOptions& options = {});
 

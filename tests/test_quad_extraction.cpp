@@ -1,0 +1,288 @@
+// Quad extraction against analytic truth. Range images of analytic scenes go through the real acquisition and
+// atlas; the parametrization is built here from analytic seamless maps (so extraction is tested apart from
+// the solver): a torus with u ~ theta, v ~ phi; a box and a thin plate with one chart per face, unfolded
+// across the creases; an open square seen by two views whose overlap is narrower than a quad. The output
+// is checked with the test's own manifold / orientation / Euler count.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <numeric>
+#include <random>
+#include <set>
+
+#include <tbb/global_control.h>
+
+#include "rangequad/acquire/acquire.h"
+#include "rangequad/atlas/atlas.h"
+#include "rangequad/core/error.h"
+#include "rangequad/quad/quad_extraction.h"
+#include "rangequad/scene/csg_source.h"
+#include "quad_test_scenes.h"
+
+using namespace rangequad;
+using namespace rangequad::quad_test;
+
+namespace {
+class QuadTorus : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        source_ = new CsgSource(make_torus(torus_.R, torus_.r), "torus");
+        atlas_ = new Atlas(build_atlas(render(*source_, 64)));
+    }
+    static void TearDownTestSuite() {
+        delete atlas_;
+        delete source_;
+    }
+    static double quad_size() { return 2 * kPi * torus_.R / torus_.n1; }
+    static inline TorusCase torus_{};
+    static inline CsgSource* source_ = nullptr;
+    static inline Atlas* atlas_ = nullptr;
+};
+
+void expect_torus_grid(const QuadExtraction& q, const TorusCase& torus, const CsgSource& src, bool snapped,
+                       double grid_tolerance = 0.05) {
+    const MeshCheck c = check_mesh(q.mesh);
+    const size_t n = size_t(torus.n1) * size_t(torus.n2);
+    EXPECT_EQ(c.faces, n) << summary(q);
+    EXPECT_EQ(c.non_quads, 0u);
+    EXPECT_EQ(c.vertices, n);
+    EXPECT_TRUE(c.closed_manifold()) << "boundary " << c.boundary_edges << " nonmanifold " << c.nonmanifold_edges
+                                     << " same-direction " << c.same_direction_edges << " nonmanifold vertices "
+                                     << c.nonmanifold_vertices;
+    EXPECT_EQ(c.euler, 0);  // genus 1
+    EXPECT_EQ(c.components, 1u);
+    EXPECT_EQ(c.valence_count(4), int(n));
+    EXPECT_GT(c.signed_volume, 0.0);  // outward
+    // Every vertex on the torus; every vertex at an integer point of the analytic map.
+    double worst = 0.0, worst_grid = 0.0;
+    for (const Vec3& p : q.mesh.positions) {
+        worst = std::max(worst, std::abs(src.signed_distance(p)));
+        const V2 m = torus.map(p);
+        worst_grid = std::max(worst_grid, (m - V2(m.array().round())).norm());
+    }
+    EXPECT_LT(worst, snapped ? 1e-6 : 0.01);
+    EXPECT_LT(worst_grid, grid_tolerance);
+}
+
+TEST_F(QuadTorus, SeamlessMapGivesExactlyTheGrid) {
+    const Atlas& a = *atlas_;
+    const Parametrization p = make_param(a, torus_.corners(a), std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    const auto t0 = std::chrono::steady_clock::now();
+    const QuadExtraction q = extract_quads(a, p, source_);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    expect_torus_grid(q, torus_, *source_, true);
+    EXPECT_TRUE(q.problems.empty()) << summary(q);
+    EXPECT_EQ(q.stats.singular_vertices, 0u);
+    std::printf("torus %zu triangles, %zu images, %zu edges: %zu grid points -> %zu vertices, %zu quads in %.3f s "
+                "(charts %.3f, grid points %.3f, merge %.3f, faces %.3f)\n",
+                a.triangle_count(), a.images.size(), p.edges.size(), q.stats.grid_points, q.stats.vertices, q.stats.quads,
+                seconds, q.stats.seconds_charts, q.stats.seconds_grid_points, q.stats.seconds_merge, q.stats.seconds_faces);
+}
+
+TEST_F(QuadTorus, WithoutASourceVerticesAreAveragesNearTheSurface) {
+    const Atlas& a = *atlas_;
+    const Parametrization p = make_param(a, torus_.corners(a), std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    QuadExtractionOptions o;
+    o.write_uv = true;
+    const QuadExtraction q = extract_quads(a, p, nullptr, o);
+    expect_torus_grid(q, torus_, *source_, false);
+    ASSERT_EQ(q.mesh.uv.size(), q.mesh.vertex_count());
+    for (const V2& uv : q.mesh.uv) EXPECT_EQ(uv, V2(uv.array().round()));
+}
+
+TEST_F(QuadTorus, SameMeshWithOneAndTwoThreads) {
+    const Atlas& a = *atlas_;
+    const Parametrization p = make_param(a, torus_.corners(a), std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    QuadExtraction one, two;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = extract_quads(a, p, source_);
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = extract_quads(a, p, source_);
+    }
+    EXPECT_EQ(one.mesh.face_vertices, two.mesh.face_vertices);
+    EXPECT_EQ(one.mesh.positions, two.mesh.positions);
+}
+
+// Cross-image noise (a smooth offset per image, up to 0.05), round-off on every corner copy, one flipped
+// and one degenerate triangle: the same mesh.
+TEST_F(QuadTorus, PerturbedParametrizationGivesTheSameMesh) {
+    const Atlas& a = *atlas_;
+    std::vector<std::array<V2, 3>> uv = torus_.corners(a);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> jitter(-1e-9, 1e-9);
+    for (uint32_t t = 0; t < a.triangle_count(); ++t) {
+        const uint32_t i = a.triangle_image[t];
+        for (int c = 0; c < 3; ++c) {
+            const Vec3 x = corner(a, t, c);
+            const V2 offset = 0.05 * V2(std::sin(3.0 * x.x() + 1.3 * i), std::cos(2.0 * x.y() + 0.7 * x.z() + 2.1 * i));
+            uv[t][size_t(c)] += offset + V2(jitter(rng), jitter(rng));
+        }
+    }
+    // Move one interior pixel vertex of two images: across the opposite edge of one of its triangles
+    // (flipping it), onto the opposite edge's midpoint (degenerating it).
+    size_t flipped = 0, degenerate = 0;
+    for (uint32_t image : {0u, 5u}) {
+        const AtlasImage& img = a.images[image];
+        // A triangle from the middle of the image's list whose corner 0 has all six triangles around it.
+        auto interior = [&](uint32_t t) {
+            const auto px = a.corner_pixel(t, 0);
+            const int u = px[0], r = px[1];
+            return a.triangle_at(image, u, r, 0) >= 0 && a.triangle_at(image, u - 1, r, 0) >= 0 &&
+                   a.triangle_at(image, u - 1, r, 1) >= 0 && a.triangle_at(image, u, r - 1, 0) >= 0 &&
+                   a.triangle_at(image, u, r - 1, 1) >= 0 && a.triangle_at(image, u - 1, r - 1, 1) >= 0;
+        };
+        uint32_t t = img.first_triangle + img.triangle_count / 2;
+        while (t < img.first_triangle + img.triangle_count && !interior(t)) ++t;
+        ASSERT_LT(t, img.first_triangle + img.triangle_count);
+        const auto px = a.corner_pixel(t, 0);
+        const V2 p1 = uv[t][1], p2 = uv[t][2], p0 = uv[t][0];
+        const V2 mid = 0.5 * (p1 + p2);
+        const V2 target = image == 0 ? mid + (mid - p0) * 0.3 : mid;
+        const V2 shift = target - p0;
+        // Every copy of that pixel vertex in this image moves alike (the image stays seamless).
+        for (uint32_t s = img.first_triangle; s < img.first_triangle + img.triangle_count; ++s)
+            for (int c = 0; c < 3; ++c)
+                if (a.corner_pixel(s, c) == px) uv[s][size_t(c)] += shift;
+        (image == 0 ? flipped : degenerate) += 1;
+    }
+    const Parametrization p = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    const QuadExtraction q = extract_quads(a, p, source_);
+    expect_torus_grid(q, torus_, *source_, true, 0.15);
+    EXPECT_GE(q.stats.set_aside_triangles, 2u);
+    EXPECT_EQ(flipped + degenerate, 2u);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+void expect_box_grid(const QuadExtraction& q, const BoxCase& box, const CsgSource& src, double pixel) {
+    const MeshCheck c = check_mesh(q.mesh);
+    const auto& n = box.n;
+    const size_t expected = 2 * size_t(n[0] * n[1] + n[1] * n[2] + n[2] * n[0]);
+    EXPECT_EQ(c.faces, expected) << summary(q);
+    EXPECT_EQ(c.non_quads, 0u);
+    EXPECT_TRUE(c.closed_manifold()) << "boundary " << c.boundary_edges << " nonmanifold " << c.nonmanifold_edges
+                                     << " same-direction " << c.same_direction_edges << " nonmanifold vertices "
+                                     << c.nonmanifold_vertices;
+    EXPECT_EQ(c.euler, 2);  // genus 0
+    EXPECT_EQ(c.components, 1u);
+    EXPECT_EQ(c.valence_count(3), 8);
+    EXPECT_EQ(c.valence_count(4), int(c.vertices) - 8);
+    // Vertices on a crease come from triangles cutting across it, so they sit a fraction of a pixel inside.
+    EXPECT_NEAR(c.signed_volume, box.size().prod(), 0.03 * box.size().prod());
+    // Every vertex on the box, at an integer point of its face's chart: within half a pixel (a vertex on a
+    // crease comes from a triangle cutting across it), within a pixel and a half next to a box corner (where
+    // the parametrization's singular vertex is the pixel nearest the corner, not the corner).
+    const Vec3 shift = 0.5 * box.size();
+    double worst = 0.0, worst_grid = 0.0, worst_near_corner = 0.0;
+    for (const Vec3& p : q.mesh.positions) {
+        worst = std::max(worst, std::abs(src.signed_distance(p)));
+        const Vec3 b = p + shift;
+        const V2 m = box.chart(box.face_of_point(b), b);
+        const double off = (m - V2(m.array().round())).norm() * box.s.minCoeff();  // scene units
+        const Vec3 to_corner = (b.array() - 0.5 * box.size().array()).abs().matrix() - 0.5 * box.size();
+        (to_corner.norm() < 1.01 * box.s.maxCoeff() ? worst_near_corner : worst_grid) =
+            std::max(to_corner.norm() < 1.01 * box.s.maxCoeff() ? worst_near_corner : worst_grid, off);
+    }
+    EXPECT_LT(worst, 1e-6);
+    EXPECT_LT(worst_grid, 0.5 * pixel);
+    EXPECT_LT(worst_near_corner, 1.5 * pixel);
+}
+
+TEST(QuadBox, PerFaceChartsGiveTheRegularGrid) {
+    BoxCase box;
+    const BoxSetup b = make_box_setup(box, 32);
+    const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
+    expect_box_grid(q, box, *b.source, b.pixel);
+    EXPECT_GE(q.stats.singular_vertices, 8u);
+    std::printf("box %zu triangles: %zu grid points -> %zu vertices, %zu quads, %zu singular fans, %.3f s\n",
+                b.atlas.triangle_count(), q.stats.grid_points, q.stats.vertices, q.stats.quads, q.stats.singular_vertices,
+                q.stats.seconds);
+}
+
+// Two sheets 0.4 apart (closer than merge_distance = 0.5 quad sizes), joined only along the rim.
+TEST(QuadBox, ThinPlateSheetsAreNotJoined) {
+    BoxCase plate;
+    plate.n = {6, 6, 1};
+    plate.s = Vec3(1.0, 1.0, 0.4);
+    const BoxSetup b = make_box_setup(plate, 56);
+    const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
+    expect_box_grid(q, plate, *b.source, b.pixel);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// An open square [-0.3, 10.3]^2 in z = 0, seen by two views: one aligned with the grid (many pixel vertices
+// and rows fall exactly on integer lines), one turned and tilted. Their overlap (x in about [5.2, 5.75]) is
+// narrower than a quad, so the column of quads x in [5, 6] lies in neither image alone.
+TEST(QuadOpenSquare, TwoOverlappingViewsGiveOneGridWithOneBoundaryLoop) {
+    auto in_square = [](const Vec3& x) { return x.x() >= -0.3 && x.x() <= 10.3 && x.y() >= -0.3 && x.y() <= 10.3; };
+    RangeImageSet set;
+    // View 0: looking down -z, camera x = world x, camera y = -world y; pixel (u, v) at (u - 4, 44 - v) / 4.
+    Mat3 down;
+    down << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+    set.views.push_back(plane_view(0, down, Vec3(-1.0, 11.0, 5.0), 0.25, 32, 50,
+                                   [&](const Vec3& x) { return in_square(x) && x.x() <= 5.8; }));
+    // View 1: turned 30 degrees about z and tilted 10 degrees about x.
+    const Mat3 turn = (Eigen::AngleAxisd(30.0 * kPi / 180, Vec3::UnitZ()) * Eigen::AngleAxisd(10.0 * kPi / 180, Vec3::UnitX()))
+                          .toRotationMatrix();
+    const Mat3 r1 = turn * down;
+    // Its centre pixel (35, 35) looks at (7.75, 5, 0) from 10 units away.
+    const Vec3 o1 = Vec3(7.75, 5.0, 0.0) - 10.0 * r1.col(2) - r1 * Vec3(35 * 0.23, 35 * 0.23, 0.0);
+    set.views.push_back(plane_view(1, r1, o1, 0.23, 70, 70, [&](const Vec3& x) { return in_square(x) && x.x() >= 5.2; }));
+    const Atlas a = build_atlas(set);
+    ASSERT_EQ(a.images.size(), 2u);
+    std::vector<std::array<V2, 3>> uv(a.triangle_count());
+    for (uint32_t t = 0; t < a.triangle_count(); ++t)
+        for (int c = 0; c < 3; ++c) uv[t][size_t(c)] = corner(a, t, c).head<2>();
+    // Both images must cover the square together: every grid x has triangles in one of them.
+    const Parametrization p = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), translation_only, 1.0);
+    const QuadExtraction q = extract_quads(a, p, nullptr);
+    const MeshCheck c = check_mesh(q.mesh);
+    EXPECT_EQ(c.faces, 100u) << summary(q);
+    EXPECT_EQ(c.non_quads, 0u);
+    EXPECT_EQ(c.vertices, 121u);
+    EXPECT_EQ(c.boundary_edges, 40u);
+    EXPECT_EQ(c.nonmanifold_edges + c.same_direction_edges + c.nonmanifold_vertices + c.degenerate_faces, 0u);
+    EXPECT_EQ(c.euler, 1);
+    EXPECT_EQ(c.valence_count(4), 81);
+    EXPECT_EQ(c.valence_count(3), 36);
+    EXPECT_EQ(c.valence_count(2), 4);
+    EXPECT_EQ(q.stats.boundary_loops, 1u);
+    // Vertices at the integer points, faces facing +z.
+    for (const Vec3& x : q.mesh.positions) {
+        EXPECT_NEAR(x.x(), std::round(x.x()), 1e-5);
+        EXPECT_NEAR(x.y(), std::round(x.y()), 1e-5);
+    }
+    for (size_t f = 0; f < q.mesh.face_count(); ++f) {
+        const uint32_t* v = q.mesh.face(f);
+        const Vec3 nrm = (q.mesh.positions[v[1]] - q.mesh.positions[v[0]]).cross(q.mesh.positions[v[2]] - q.mesh.positions[v[0]]);
+        EXPECT_GT(nrm.z(), 0.0);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+TEST(QuadExtractionInput, MismatchedParametrizationThrowsInputError) {
+    CsgSource src(make_sphere(1.0), "sphere");
+    const Atlas a = build_atlas(render(src, 16));
+    Parametrization p;
+    p.quad_size = 0.3;
+    EXPECT_THROW(extract_quads(a, p, nullptr), InputError);
+    p.active.assign(a.triangle_count(), 0);
+    p.corner_uv.assign(a.triangle_count(), {});
+    p.quad_size = 0.0;
+    EXPECT_THROW(extract_quads(a, p, nullptr), InputError);
+    p.quad_size = 0.3;
+    QuadExtractionOptions o;
+    o.merge_distance = -1.0;
+    EXPECT_THROW(extract_quads(a, p, nullptr, o), InputError);
+    // Nothing active: an empty mesh, no crash.
+    const QuadExtraction q = extract_quads(a, p, nullptr);
+    EXPECT_EQ(q.mesh.face_count(), 0u);
+}
+
+}  // namespace
