@@ -339,5 +339,24 @@ RangeView plane_view(int index, const Mat3& rotation, const Vec3& origin, double
     return builder.finish(index, "plane view " + std::to_string(index));
 }
 
+// An open square [-0.6, 10.6]^2 in z = 0 seen by two views (see the test).
+RangeImageSet open_square_views() {
+    auto in_square = [](const Vec3& x) { return x.x() >= -0.6 && x.x() <= 10.6 && x.y() >= -0.6 && x.y() <= 10.6; };
+    RangeImageSet set;
+    // View 0: looking down -z, camera x = world x, camera y = -world y; pixel (u, v) at (u - 4, 44 - v) / 4.
+    Mat3 down;
+    down << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+    set.views.push_back(plane_view(0, down, Vec3(-1.0, 11.0, 5.0), 0.25, 32, 50,
+                                   [&](const Vec3& x) { return in_square(x) && x.x() <= 5.8; }));
+    // View 1: turned 30 degrees about z and tilted 10 degrees about x.
+    const Mat3 turn = (Eigen::AngleAxisd(30.0 * kPi / 180, Vec3::UnitZ()) * Eigen::AngleAxisd(10.0 * kPi / 180, Vec3::UnitX()))
+                          .toRotationMatrix();
+    const Mat3 r1 = turn * down;
+    // Its centre pixel (35, 35) looks at (7.75, 5, 0) from 10 units away.
+    const Vec3 o1 = Vec3(7.75, 5.0, 0.0) - 10.0 * r1.col(2) - r1 * Vec3(35 * 0.23, 35 * 0.23, 0.0);
+    set.views.push_back(plane_view(1, r1, o1, 0.23, 70, 70, [&](const Vec3& x) { return in_square(x) && x.x() >= 5.2; }));
+    return set;
+}
+
 }  // namespace
 }  // namespace rangequad::quad_test

@@ -14,6 +14,8 @@
 #include <random>
 #include <set>
 
+#include <sys/resource.h>
+
 #include <tbb/global_control.h>
 
 #include "rangequad/acquire/acquire.h"
@@ -216,24 +218,11 @@ TEST(QuadBox, ThinPlateSheetsAreNotJoined) {
 }
 
 // ---------------------------------------------------------------------------------------------------------
-// An open square [-0.3, 10.3]^2 in z = 0, seen by two views: one aligned with the grid (many pixel vertices
+// An open square [-0.6, 10.6]^2 in z = 0, seen by two views: one aligned with the grid (many pixel vertices
 // and rows fall exactly on integer lines), one turned and tilted. Their overlap (x in about [5.2, 5.75]) is
 // narrower than a quad, so the column of quads x in [5, 6] lies in neither image alone.
 TEST(QuadOpenSquare, TwoOverlappingViewsGiveOneGridWithOneBoundaryLoop) {
-    auto in_square = [](const Vec3& x) { return x.x() >= -0.3 && x.x() <= 10.3 && x.y() >= -0.3 && x.y() <= 10.3; };
-    RangeImageSet set;
-    // View 0: looking down -z, camera x = world x, camera y = -world y; pixel (u, v) at (u - 4, 44 - v) / 4.
-    Mat3 down;
-    down << 1, 0, 0, 0, -1, 0, 0, 0, -1;
-    set.views.push_back(plane_view(0, down, Vec3(-1.0, 11.0, 5.0), 0.25, 32, 50,
-                                   [&](const Vec3& x) { return in_square(x) && x.x() <= 5.8; }));
-    // View 1: turned 30 degrees about z and tilted 10 degrees about x.
-    const Mat3 turn = (Eigen::AngleAxisd(30.0 * kPi / 180, Vec3::UnitZ()) * Eigen::AngleAxisd(10.0 * kPi / 180, Vec3::UnitX()))
-                          .toRotationMatrix();
-    const Mat3 r1 = turn * down;
-    // Its centre pixel (35, 35) looks at (7.75, 5, 0) from 10 units away.
-    const Vec3 o1 = Vec3(7.75, 5.0, 0.0) - 10.0 * r1.col(2) - r1 * Vec3(35 * 0.23, 35 * 0.23, 0.0);
-    set.views.push_back(plane_view(1, r1, o1, 0.23, 70, 70, [&](const Vec3& x) { return in_square(x) && x.x() >= 5.2; }));
+    const RangeImageSet set = open_square_views();
     const Atlas a = build_atlas(set);
     ASSERT_EQ(a.images.size(), 2u);
     std::vector<std::array<V2, 3>> uv(a.triangle_count());
@@ -286,3 +275,36 @@ TEST(QuadExtractionInput, MismatchedParametrizationThrowsInputError) {
 }
 
 }  // namespace
+
+// Timing at production size (not run by default): 26 views at 200 px of the torus, 9600 and 38400 quads.
+TEST(QuadMeasure, DISABLED_TorusAt200) {
+    CsgSource src(make_torus(1.0, 0.35), "torus");
+    const auto t0 = std::chrono::steady_clock::now();
+    const Atlas a = build_atlas(render(src, 200));
+    const double atlas_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (int scale : {1, 2}) {
+        TorusCase torus;
+        torus.n1 = 160 * scale;
+        torus.n2 = 60 * scale;
+        const Parametrization p = make_param(a, torus.corners(a), std::vector<int>(a.triangle_count(), 0), translation_only,
+                                             2 * kPi / torus.n1);
+        auto cpu_seconds = [] {
+            rusage u;
+            getrusage(RUSAGE_SELF, &u);
+            return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+        };
+        const double cpu0 = cpu_seconds();
+        QuadExtraction q = extract_quads(a, p, &src);
+        for (int repeat = 0; repeat < 2; ++repeat) {  // the best of three (the machine is shared)
+            QuadExtraction again = extract_quads(a, p, &src);
+            if (again.stats.seconds < q.stats.seconds) q = std::move(again);
+        }
+        std::printf("cpu time per extraction %.3f s\n", (cpu_seconds() - cpu0) / 3.0);
+        const MeshCheck c = check_mesh(q.mesh);
+        std::printf("torus 200 px (atlas %.2f s): %zu triangles, %zu edges: %zu quads (expected %d), %zu vertices, closed "
+                    "manifold %d, euler %ld, %zu problems; %.3f s (charts %.3f, grid points %.3f, merge %.3f, faces %.3f)\n",
+                    atlas_s, a.triangle_count(), p.edges.size(), q.stats.quads, torus.n1 * torus.n2, q.stats.vertices,
+                    int(c.closed_manifold()), c.euler, q.problems.size(), q.stats.seconds, q.stats.seconds_charts,
+                    q.stats.seconds_grid_points, q.stats.seconds_merge, q.stats.seconds_faces);
+    }
+}

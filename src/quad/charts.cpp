@@ -18,7 +18,6 @@ namespace quad_detail {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Coordinates beyond this many quad units could overflow the fixed-point products.
 constexpr double kMaxCoordinate = double(int64_t(1) << 36);
 
@@ -93,10 +92,17 @@ bool rotation_fixed_point(const Xform& m, FPoint& out) {
     return (nu % 2 == 0) && (nv % 2 == 0);
 }
 
-double corner_angle(const std::array<FPoint, 3>& c, int k) {
-    const Vec2 p = to_double(c[size_t(k)]), a = to_double(c[size_t((k + 1) % 3)]), b = to_double(c[size_t((k + 2) % 3)]);
-    const Vec2 x = a - p, y = b - p;
-    return std::atan2(x.x() * y.y() - x.y() * y.x(), x.dot(y));
+// How many axis directions leave corner k into the triangle (0 for a flipped one).
+int directions_in_corner(const std::array<FPoint, 3>& c, int k) {
+    const FPoint p = c[size_t(k)];
+    int n = 0;
+    for (int d = 0; d < 4; ++d) {
+        bool inside = true;
+        for (int e = 0; e < 3 && inside; ++e)
+            inside = orient_perturbed(c[size_t(e)], c[size_t((e + 1) % 3)], p, d, +1) > 0;
+        n += inside;
+    }
+    return n;
 }
 
 struct ImageReport {
@@ -158,19 +164,21 @@ void sanitize_image(const Atlas& atlas, const Parametrization& param, Charts& ch
             if (fan.closed) closed.push_back({{t0, uint8_t(c0)}, {uint8_t(around.r), inconsistent}});
         }
     }
-    // Valence from the summed parametric angle (QEx), once every copy is final: it must agree with the
-    // fan's rotation.
+    // Valence, once every copy is final: the axis directions inside the fan's corners, counted with the
+    // same exact perturbed test the tracing uses (QEx sums the angles; for consistent copies this count is
+    // that sum in quarter turns). It must agree with the fan's rotation: 4 for none, 3 / 5 for a quarter
+    // turn either way.
     for (const auto& [where, what] : closed) {
         const Fan fan = fan_around(charts, where.first, where.second);
-        double sum = 0.0;
-        for (const auto& [m, mc] : fan.members) sum += corner_angle(charts.corner[m], mc);
-        const long valence = std::lround(sum / (0.5 * kPi));
-        const bool agrees = valence >= 1 && ((valence + what.first) % 4 == 0);
+        int valence = 0;
+        for (const auto& [m, mc] : fan.members) valence += directions_in_corner(charts.corner[m], mc);
+        const int r = what.first;
+        const bool agrees = r == 0 ? valence == 4 : r == 1 ? valence == 3 : r == 3 ? valence == 5 : (valence == 2 || valence == 6);
         if (agrees && !what.second) continue;
         for (const auto& member : fan.members) bad_fan[member.first] = 1;
         std::ostringstream s;
-        s << "the fan's parametric angle is " << sum / (0.5 * kPi) << " quarter turns, its rotation " << int(what.first)
-          << "; the triangles around are left to other images";
+        s << "the fan holds " << valence << " directions, its rotation is " << r
+          << " quarter turns; the triangles around are left to other images";
         add_problem(report.problems, "fold_set_aside", corner_position(atlas, where.first, where.second), s.str());
     }
 }
@@ -231,7 +239,7 @@ void exclude_around_folds(Charts& charts, const Atlas& atlas, uint32_t image, co
 
 Fan fan_around(const Charts& charts, uint32_t t, int c) {
     Fan fan;
-    constexpr int kMaxFan = 16;  // a grid vertex has at most 6 triangles
+    constexpr int kMaxFan = int(Fan::kMax);
     // Clockwise to the fan's end (or all the way round).
     uint32_t ct = t;
     int cc = c;

@@ -91,7 +91,7 @@ void image_points(const Context& ctx, uint32_t image, ImagePoints& out) {
                     g.singular = (ch.singular_corner[t] >> k) & 1u;
                     g.position = corner_position(atlas, t, k);
                     // Rotations relative to the owner's chart, along the fan from its start.
-                    std::vector<uint8_t> prefix(fan.members.size(), 0);
+                    std::array<uint8_t, Fan::kMax> prefix{};
                     for (size_t j = 1; j < fan.members.size(); ++j) prefix[j] = uint8_t((prefix[j - 1] + fan.step[j - 1].r) & 3);
                     for (size_t j = 0; j < fan.members.size(); ++j)
                         out.incidences.push_back({fan.members[j].first, uint8_t((prefix[j] - prefix[owner_index] + 4) & 3),

@@ -212,9 +212,25 @@ void for_each_cross(const Atlas& atlas, const Charts& ch, uint32_t t, F&& f) {
 
 // The fan of triangles around corner c of triangle t, through same-image parametrization edges, in
 // counter-clockwise order (seen from outside). A closed fan starts at t; an open one at its clockwise end.
+// A vector of at most N elements without heap storage (fans are walked millions of times).
+template <class T, size_t N>
+struct SmallVector {
+    std::array<T, N> items{};
+    size_t count = 0;
+    void push_back(const T& x) { items[count++] = x; }
+    void resize(size_t n) { count = n; }
+    size_t size() const { return count; }
+    bool full() const { return count == N; }
+    const T& operator[](size_t i) const { return items[i]; }
+    const T& front() const { return items[0]; }
+    const T* begin() const { return items.data(); }
+    const T* end() const { return items.data() + count; }
+};
+
 struct Fan {
-    std::vector<std::pair<uint32_t, uint8_t>> members;  // (triangle, corner)
-    std::vector<Xform> step;  // step[j]: chart of members[j] -> chart of members[j + 1] (wrapping if closed)
+    static constexpr size_t kMax = 16;  // a grid vertex has at most 6 triangles
+    SmallVector<std::pair<uint32_t, uint8_t>, kMax> members;  // (triangle, corner)
+    SmallVector<Xform, kMax> step;  // step[j]: chart of members[j] -> chart of members[j + 1] (wrapping if closed)
     bool closed = false;
 };
 Fan fan_around(const Charts& charts, uint32_t t, int c);

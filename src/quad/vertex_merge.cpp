@@ -6,6 +6,7 @@
 // Links are applied in order of distance; a link that would put two points of one image into one vertex is
 // refused. Union-find carries the quarter-turn rotation between the points' charts.
 #include <algorithm>
+#include <cstring>
 #include <numeric>
 
 #include <tbb/parallel_for.h>
@@ -20,10 +21,17 @@ namespace {
 constexpr int kMaxWalk = 8;
 
 struct Link {
-    double distance = 0.0;
+    uint32_t distance = 0;  // the bits of the (positive) float distance: they sort as the distance does
     uint32_t g = 0, h = 0;  // g < h
     uint8_t rot = 0;        // direction d in g's chart is d + rot in h's
 };
+
+uint32_t distance_key(double d) {
+    const float f = float(d);
+    uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    return bits;
+}
 
 // Closed point location (no perturbation) by a straight walk through usable same-image triangles.
 bool walk_to(const Charts& ch, uint32_t& t, FPoint& q, Xform& x) {
@@ -64,37 +72,74 @@ void point_links(const Context& ctx, uint32_t g, double max_distance, std::vecto
                 q = integer_point(grid.triangle_points[j].qu, grid.triangle_points[j].qv);
                 rot_g = grid.triangle_points[j].rot;
             }
-        for_each_cross(atlas, ch, t, [&](const CrossLink& link) {
-            uint32_t s = link.triangle;
-            if (!ch.usable[s]) return true;
-            const uint32_t image = atlas.triangle_image[s];
-            if (std::find(linked_images.begin(), linked_images.end(), image) != linked_images.end()) return true;
-            FPoint qs = link.to_other.apply(q);
+        // Per other image, the partners nearest the point first (by the overlap's barycenter in t), so the
+        // walk to the point is short; the next one only if a walk leaves the image. Partners are sorted by
+        // id, so grouped by image: an image is looked up only where a new image's range begins. Each pair of
+        // images is searched from the lower one only (the other side would find the same links).
+        const auto& c = ch.corner[t];
+        const double area = double(orient(c[0], c[1], c[2]));
+        const double b0 = double(orient(c[1], c[2], q)) / area, b1 = double(orient(c[2], c[0], q)) / area;
+        struct Candidate {
+            uint32_t image, triangle;
+            float distance;
+        };
+        SmallVector<Candidate, 128> candidates;
+        uint32_t range_lo = 1, range_hi = 0, range_image = 0;
+        for (uint32_t j = atlas.overlap_offset[t]; j < atlas.overlap_offset[t + 1] && !candidates.full(); ++j) {
+            const Overlap& ov = atlas.overlaps[j];
+            if (ov.other < range_lo || ov.other >= range_hi) {
+                range_image = atlas.triangle_image[ov.other];
+                range_lo = atlas.images[range_image].first_triangle;
+                range_hi = range_lo + atlas.images[range_image].triangle_count;
+            }
+            if (range_image <= gp.image) continue;
+            const float d0 = ov.barycenter_self[0] - float(b0), d1 = ov.barycenter_self[1] - float(b1);
+            candidates.push_back({range_image, ov.other, d0 * d0 + d1 * d1});
+        }
+        std::sort(candidates.items.begin(), candidates.items.begin() + long(candidates.size()), [](const Candidate& x, const Candidate& y) {
+            return x.image != y.image ? x.image < y.image : (x.distance != y.distance ? x.distance < y.distance : x.triangle < y.triangle);
+        });
+        uint32_t done_image = kNone;
+        for (const Candidate& cand : candidates) {
+            if (cand.image == done_image) continue;
+            if (std::find(linked_images.begin(), linked_images.end(), cand.image) != linked_images.end()) continue;
+            uint32_t s = cand.triangle;
+            if (!ch.usable[s]) continue;
+            const ParamEdge* e = ch.find_edge(std::min(t, s), std::max(t, s));
+            if (!e) continue;
+            const Xform to_other = t < s ? edge_transform(*e) : edge_transform(*e).inverse();
+            FPoint qs = to_other.apply(q);
             Xform walk;
             const TrianglePoint* tp = grid.find(s, qs);
-            if (!tp && walk_to(ch, s, qs, walk)) tp = grid.find(s, qs);
-            if (!tp) return true;
-            linked_images.push_back(image);
+            bool reached = tp != nullptr;
+            if (!tp && walk_to(ch, s, qs, walk)) {
+                reached = true;
+                tp = grid.find(s, qs);
+            }
+            if (!reached) continue;  // the walk left the image: try the image's next partner
+            done_image = cand.image;
+            if (!tp) continue;       // the image has no grid point there
+            linked_images.push_back(cand.image);
             const uint32_t h = tp->point;
             const double dist = (grid.points[h].position - gp.position).norm();
             if (!(dist <= max_distance)) {
                 ++far;
-                return true;
+                continue;
             }
-            const uint8_t r = uint8_t((rot_g + link.to_other.r + walk.r - tp->rot + 8) & 3);
-            if (g < h)
-                out.push_back({dist, g, h, r});
-            else
-                out.push_back({dist, h, g, uint8_t((4 - r) & 3)});
-            return true;
-        });
+            const uint8_t r = uint8_t((rot_g + to_other.r + walk.r - tp->rot + 8) & 3);
+            out.push_back({distance_key(dist), g, h, r});  // g < h: h's image is the higher one
+        }
     }
 }
 
 struct UnionFind {
     std::vector<uint32_t> parent;
     std::vector<uint8_t> rel;  // direction d in x's chart is d + rel[x] in parent's
-    std::vector<std::vector<uint32_t>> images;  // per root, sorted
+    std::vector<std::vector<uint32_t>> images;  // per root, sorted; empty: just the point's own image
+    const std::vector<uint32_t>& images_of(uint32_t root, const GridPoints& grid) {
+        if (images[root].empty()) images[root].push_back(grid.points[root].image);
+        return images[root];
+    }
 
     std::pair<uint32_t, uint8_t> find(uint32_t x) {
         uint32_t root = x;
@@ -164,7 +209,6 @@ void merge_grid_points(Context& ctx) {
     std::iota(uf.parent.begin(), uf.parent.end(), 0u);
     uf.rel.assign(n, 0);
     uf.images.resize(n);
-    for (size_t g = 0; g < n; ++g) uf.images[g] = {grid.points[g].image};
     for (const Link& l : links) {
         const auto [rg, Rg] = uf.find(l.g);
         const auto [rh, Rh] = uf.find(l.h);
@@ -174,7 +218,7 @@ void merge_grid_points(Context& ctx) {
                 ++sets.rotation_conflicts;
             continue;
         }
-        if (!disjoint(uf.images[rg], uf.images[rh])) {
+        if (!disjoint(uf.images_of(rg, grid), uf.images_of(rh, grid))) {
             ++sets.rejected_same_image;
             continue;
         }
