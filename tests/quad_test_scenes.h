@@ -187,6 +187,15 @@ Parametrization make_param(const Atlas& atlas, const std::vector<std::array<V2, 
 
 Transition translation_only(int, int, const V2& qa, const V2& qb) { return {0, V2((qb - qa).array().round())}; }
 
+// Extraction needs the triangles and the overlap pairs, not the energy weights; one closure pass keeps the
+// flat faces' many overlaps cheap to build.
+AtlasOptions fast_atlas() {
+    AtlasOptions o;
+    o.closure_passes = 1;
+    o.energy_weight_samples = 1;
+    return o;
+}
+
 RangeImageSet render(const SceneSource& src, int resolution) {
     AcquisitionOptions o;
     o.resolution = resolution;
@@ -292,7 +301,7 @@ BoxSetup make_box_setup(const BoxCase& box, int resolution) {
     const auto t0 = std::chrono::steady_clock::now();
     const RangeImageSet set = render(*b.source, resolution);
     b.pixel = set.views[0].camera.pixel_spacing;
-    b.atlas = build_atlas(set);
+    b.atlas = build_atlas(set, fast_atlas());
     const auto t1 = std::chrono::steady_clock::now();
     const Atlas& a = b.atlas;
     const Vec3 shift = 0.5 * box.size();

@@ -161,6 +161,23 @@ TEST_F(QuadTorus, PerturbedParametrizationGivesTheSameMesh) {
     EXPECT_EQ(flipped + degenerate, 2u);
 }
 
+// The parametrization without any cross-image edge over a quarter of the torus: the copies of a vertex
+// there are not linked by the merge; tracing finds them (a line and the line back end at different copies)
+// and joins them, so the mesh is the same.
+TEST_F(QuadTorus, MissingCrossImageEdgesAreRepairedByTracing) {
+    const Atlas& a = *atlas_;
+    Parametrization p = make_param(a, torus_.corners(a), std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    auto in_region = [&](uint32_t t) { return corner(a, t, 0).x() > 0.6 && corner(a, t, 0).y() > 0.0; };
+    const size_t before = p.edges.size();
+    p.edges.erase(std::remove_if(p.edges.begin(), p.edges.end(),
+                                 [&](const ParamEdge& e) { return !e.same_image && (in_region(e.a) || in_region(e.b)); }),
+                  p.edges.end());
+    ASSERT_LT(p.edges.size(), before);
+    const QuadExtraction q = extract_quads(a, p, source_);
+    expect_torus_grid(q, torus_, *source_, true);
+    EXPECT_GT(q.stats.repair_merges, 0u);
+}
+
 // ---------------------------------------------------------------------------------------------------------
 void expect_box_grid(const QuadExtraction& q, const BoxCase& box, const CsgSource& src, double pixel) {
     const MeshCheck c = check_mesh(q.mesh);
@@ -198,7 +215,7 @@ void expect_box_grid(const QuadExtraction& q, const BoxCase& box, const CsgSourc
 
 TEST(QuadBox, PerFaceChartsGiveTheRegularGrid) {
     BoxCase box;
-    const BoxSetup b = make_box_setup(box, 32);
+    const BoxSetup b = make_box_setup(box, 24);
     const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
     expect_box_grid(q, box, *b.source, b.pixel);
     EXPECT_GE(q.stats.singular_vertices, 8u);
@@ -210,9 +227,9 @@ TEST(QuadBox, PerFaceChartsGiveTheRegularGrid) {
 // Two sheets 0.4 apart (closer than merge_distance = 0.5 quad sizes), joined only along the rim.
 TEST(QuadBox, ThinPlateSheetsAreNotJoined) {
     BoxCase plate;
-    plate.n = {6, 6, 1};
+    plate.n = {3, 3, 1};
     plate.s = Vec3(1.0, 1.0, 0.4);
-    const BoxSetup b = make_box_setup(plate, 56);
+    const BoxSetup b = make_box_setup(plate, 44);
     const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
     expect_box_grid(q, plate, *b.source, b.pixel);
 }

@@ -26,12 +26,6 @@ namespace {
 constexpr uint32_t kMaxFaceSize = 8;
 constexpr size_t kMaxProblemsPerKind = 100;
 
-struct HalfEdge {
-    uint32_t target = kNone;  // vertex
-    int32_t reverse = -1;     // the target's slot back, -1 if to be found by target
-    std::string failure;
-};
-
 uint8_t rot_in(const GridPoints& grid, uint32_t point, uint32_t t) {
     for (uint32_t k = grid.triangle_offset[t]; k < grid.triangle_offset[t + 1]; ++k)
         if (grid.triangle_points[k].point == point) return grid.triangle_points[k].rot;
@@ -57,16 +51,30 @@ struct ProblemLog {
     }
 };
 
-}  // namespace
+struct HalfEdge {
+    uint32_t target = kNone;      // vertex
+    int32_t reverse = -1;         // the target's slot back, -1 if to be found by target
+    uint32_t end_point = kNone;   // the grid point reached, and the arrival direction in its chart
+    uint8_t end_dir = 0;
+    bool completed = false;       // not traced this way: taken from the trace back
+    std::string failure;
+};
 
-void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out) {
+struct Traced {
+    std::vector<uint32_t> primary;  // per vertex, the grid point whose directions are the vertex's
+    std::vector<uint32_t> slot_offset;
+    std::vector<HalfEdge> he;       // per vertex and slot
+    uint32_t slots(uint32_t v) const { return slot_offset[v + 1] - slot_offset[v]; }
+};
+
+Traced trace_all(const Context& ctx) {
     const GridPoints& grid = ctx.grid;
     const VertexSets& sets = ctx.sets;
     const size_t nv = sets.vertex_count();
-    ProblemLog log{ctx.problems, {}};
-
+    Traced tr;
     // The member whose image holds the vertex's whole neighbourhood speaks for it; a singular one first.
-    std::vector<uint32_t> primary(nv);
+    std::vector<uint32_t>& primary = tr.primary;
+    primary.resize(nv);
     tbb::parallel_for(size_t(0), nv, [&](size_t v) {
         int best_score = 99;
         for (uint32_t k = sets.member_offset[v]; k < sets.member_offset[v + 1]; ++k) {
@@ -79,7 +87,8 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
         }
     });
     std::vector<std::vector<Slot>> slots(nv);
-    std::vector<uint32_t> slot_offset(nv + 1, 0);
+    std::vector<uint32_t>& slot_offset = tr.slot_offset;
+    slot_offset.assign(nv + 1, 0);
     tbb::parallel_for(size_t(0), nv, [&](size_t v) {
         const GridPoint& p = grid.points[primary[v]];
         if (p.singular)
@@ -90,8 +99,9 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
     for (size_t v = 0; v < nv; ++v) slot_offset[v + 1] = slot_offset[v] + uint32_t(slots[v].size());
     const uint32_t nh = slot_offset[nv];
 
-    // Trace every slot.
-    std::vector<HalfEdge> he(nh);
+    // Trace every slot; a regular vertex whose own trace fails tries its other grid points' images.
+    std::vector<HalfEdge>& he = tr.he;
+    he.resize(nh);
     tbb::parallel_for(size_t(0), nv, [&](size_t v) {
         const uint32_t p = primary[v];
         const bool singular = grid.points[p].singular;
@@ -120,19 +130,90 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
                 continue;
             }
             h.target = w;
+            h.end_point = end.point;
+            h.end_dir = uint8_t((end.dir - rot_in(grid, end.point, end.triangle) + 4) & 3);  // in end_point's chart
             const GridPoint& hp = grid.points[end.point];
-            if (!hp.singular && !grid.points[primary[w]].singular) {
-                const int arrival = (end.dir - rot_in(grid, end.point, end.triangle) + 4) & 3;  // in hp's chart
-                const int back = (arrival + 2 + sets.rot_to_vertex[end.point] - sets.rot_to_vertex[primary[w]] + 8) & 3;
-                h.reverse = back;
-            }
+            if (!hp.singular && !grid.points[primary[w]].singular)
+                h.reverse = (h.end_dir + 2 + sets.rot_to_vertex[end.point] - sets.rot_to_vertex[primary[w]] + 8) & 3;
         }
     });
+    return tr;
+}
 
-    // Twins.
+// Vertices the merge missed (QEx merges vertices with the same local integer coordinates): v's line reaches
+// w, but w's line back reaches v' != v, within merge_distance of v. Both are one unit back from w along
+// one iso-line, so they are one vertex.
+std::vector<Link> missed_merges(const Context& ctx, const Traced& tr) {
+    const GridPoints& grid = ctx.grid;
+    const double max_distance = ctx.options.merge_distance * ctx.param.quad_size;
+    std::vector<Link> links;
+    for (uint32_t v = 0; v + 1 < tr.slot_offset.size(); ++v) {
+        const uint32_t p = tr.primary[v];
+        if (grid.points[p].singular) continue;
+        for (uint32_t k = 0; k < tr.slots(v); ++k) {
+            const HalfEdge& h = tr.he[tr.slot_offset[v] + k];
+            if (h.target == kNone || h.reverse < 0) continue;
+            const HalfEdge& back = tr.he[tr.slot_offset[h.target] + uint32_t(h.reverse)];
+            if (back.target == kNone || back.target == v || grid.points[back.end_point].singular) continue;
+            const uint32_t q = back.end_point;
+            const double dist = (grid.points[q].position - grid.points[p].position).norm();
+            if (!(dist <= max_distance)) continue;
+            // The direction towards w: k in p's chart, back.end_dir + 2 in q's.
+            const uint8_t rot = uint8_t((int(k) - back.end_dir - 2 + 8) & 3);  // q's chart -> p's
+            if (q < p)
+                links.push_back({distance_key(dist), q, p, rot});
+            else
+                links.push_back({distance_key(dist), p, q, uint8_t((4 - rot) & 3)});
+        }
+    }
+    std::sort(links.begin(), links.end(), [](const Link& x, const Link& y) {
+        if (x.distance != y.distance) return x.distance < y.distance;
+        if (x.g != y.g) return x.g < y.g;
+        return x.h < y.h;
+    });
+    links.erase(std::unique(links.begin(), links.end(), [](const Link& x, const Link& y) { return x.g == y.g && x.h == y.h; }),
+                links.end());
+    return links;
+}
+
+}  // namespace
+
+void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out) {
+    ProblemLog log{ctx.problems, {}};
+    Traced tr = trace_all(ctx);
+    // Each round of joins can reveal more (the vertices' primaries change); a few rounds settle it.
+    for (int round = 0; round < 4; ++round) {
+        const std::vector<Link> links = missed_merges(ctx, tr);
+        const size_t joined = links.empty() ? 0 : apply_links(ctx, links);
+        out.stats.repair_merges += joined;
+        if (joined == 0) break;
+        tr = trace_all(ctx);
+    }
+    const GridPoints& grid = ctx.grid;
+    const VertexSets& sets = ctx.sets;
+    const size_t nv = sets.vertex_count();
+    const std::vector<uint32_t>& primary = tr.primary;
+    const std::vector<uint32_t>& slot_offset = tr.slot_offset;
+    std::vector<HalfEdge>& he = tr.he;
+    const uint32_t nh = slot_offset[nv];
+
     std::vector<uint32_t> source(nh);
     for (uint32_t v = 0; v < nv; ++v)
         for (uint32_t k = slot_offset[v]; k < slot_offset[v + 1]; ++k) source[k] = v;
+
+    // A line traced one way only (the other way ended nowhere) is the edge both ways.
+    for (uint32_t h = 0; h < nh; ++h) {
+        const HalfEdge& e = he[h];
+        if (e.target == kNone || e.reverse < 0 || e.completed) continue;
+        HalfEdge& back = he[slot_offset[e.target] + uint32_t(e.reverse)];
+        if (back.target != kNone) continue;
+        back.target = source[h];
+        back.reverse = int32_t(h - slot_offset[source[h]]);
+        back.completed = true;
+        ++out.stats.completed_edges;
+    }
+
+    // Twins.
     std::vector<int32_t> back(nh, -1);  // the target's slot index back
     for (uint32_t h = 0; h < nh; ++h) {
         const HalfEdge& e = he[h];

@@ -8,7 +8,6 @@
 // one edge whose corners go from left to right of it and leaves through the one going from right to left,
 // decided exactly. The trace stops in the triangle holding the point just before the target E = P + axis(d).
 #include <algorithm>
-#include <cstdio>
 
 #include "quad_internal.h"
 

@@ -8,6 +8,7 @@
 // predicates below are exact in 128-bit integers (coordinate differences stay far below 2^60).
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -176,6 +177,15 @@ struct GridPoints {
 
 // Grid points of all images identified as one surface vertex (step 4).
 struct VertexSets {
+    // Union-find over grid points, with the quarter-turn rotation between charts: direction d in x's chart
+    // is d + rel[x] in parent[x]'s. images: per root, the images of its points (sorted; empty for a single
+    // point), so no vertex gets two points of one image.
+    std::vector<uint32_t> parent;
+    std::vector<uint8_t> rel;
+    std::vector<std::vector<uint32_t>> images;
+    std::pair<uint32_t, uint8_t> find(uint32_t x);  // root, rotation from x's chart to the root's
+
+    // The vertices: numbered by their smallest grid point.
     std::vector<uint32_t> vertex_of_point;   // grid point -> vertex
     std::vector<uint8_t> rot_to_vertex;      // direction d in the point's chart is d + rot in the vertex's
     std::vector<uint32_t> member_offset;     // CSR: vertex -> its grid points, ascending
@@ -183,6 +193,19 @@ struct VertexSets {
     size_t links = 0, rejected_same_image = 0, rejected_distance = 0, rotation_conflicts = 0;
     size_t vertex_count() const { return member_offset.size() - 1; }
 };
+
+// Two grid points found to be one vertex.
+struct Link {
+    uint32_t distance = 0;  // the bits of the (positive) float distance: they sort as the distance does
+    uint32_t g = 0, h = 0;  // g < h
+    uint8_t rot = 0;        // direction d in g's chart is d + rot in h's
+};
+inline uint32_t distance_key(double d) {
+    const float f = float(d);
+    uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    return bits;
+}
 
 struct Context {
     const Atlas& atlas;
@@ -242,6 +265,9 @@ std::vector<std::pair<uint32_t, Xform>> ring_around(const Charts& charts, uint32
 void build_charts(Context& ctx);
 void find_grid_points(Context& ctx);
 void merge_grid_points(Context& ctx);
+// Applies links in order (refusing those that would put two points of one image in one vertex) and numbers
+// the vertices again; returns how many joined two vertices.
+size_t apply_links(Context& ctx, const std::vector<Link>& links);
 
 // A traced iso-line's end: the grid point reached, the triangle it was reached in and the arrival direction
 // in that triangle's chart.

@@ -20,19 +20,6 @@ namespace {
 
 constexpr int kMaxWalk = 8;
 
-struct Link {
-    uint32_t distance = 0;  // the bits of the (positive) float distance: they sort as the distance does
-    uint32_t g = 0, h = 0;  // g < h
-    uint8_t rot = 0;        // direction d in g's chart is d + rot in h's
-};
-
-uint32_t distance_key(double d) {
-    const float f = float(d);
-    uint32_t bits;
-    std::memcpy(&bits, &f, sizeof bits);
-    return bits;
-}
-
 // Closed point location (no perturbation) by a straight walk through usable same-image triangles.
 bool walk_to(const Charts& ch, uint32_t& t, FPoint& q, Xform& x) {
     int entry = -1;
@@ -132,48 +119,6 @@ void point_links(const Context& ctx, uint32_t g, double max_distance, std::vecto
     }
 }
 
-struct UnionFind {
-    std::vector<uint32_t> parent;
-    std::vector<uint8_t> rel;  // direction d in x's chart is d + rel[x] in parent's
-    std::vector<std::vector<uint32_t>> images;  // per root, sorted; empty: just the point's own image
-    const std::vector<uint32_t>& images_of(uint32_t root, const GridPoints& grid) {
-        if (images[root].empty()) images[root].push_back(grid.points[root].image);
-        return images[root];
-    }
-
-    std::pair<uint32_t, uint8_t> find(uint32_t x) {
-        uint32_t root = x;
-        uint32_t r = 0;
-        while (parent[root] != root) {
-            r += rel[root];
-            root = parent[root];
-        }
-        // Compress: every node on the path points at the root with its total rotation.
-        uint32_t node = x, acc = r;
-        while (parent[node] != root && node != root) {
-            const uint32_t next = parent[node];
-            const uint32_t nrel = rel[node];
-            parent[node] = root;
-            rel[node] = uint8_t(acc & 3);
-            acc -= nrel;
-            node = next;
-        }
-        return {root, uint8_t(r & 3)};
-    }
-};
-
-bool disjoint(const std::vector<uint32_t>& a, const std::vector<uint32_t>& b) {
-    size_t i = 0, j = 0;
-    while (i < a.size() && j < b.size()) {
-        if (a[i] == b[j]) return false;
-        if (a[i] < b[j])
-            ++i;
-        else
-            ++j;
-    }
-    return true;
-}
-
 }  // namespace
 
 void merge_grid_points(Context& ctx) {
@@ -204,41 +149,91 @@ void merge_grid_points(Context& ctx) {
         return x.rot < y.rot;
     });
 
-    UnionFind uf;
-    uf.parent.resize(n);
-    std::iota(uf.parent.begin(), uf.parent.end(), 0u);
-    uf.rel.assign(n, 0);
-    uf.images.resize(n);
+    sets.parent.resize(n);
+    std::iota(sets.parent.begin(), sets.parent.end(), 0u);
+    sets.rel.assign(n, 0);
+    sets.images.assign(n, {});
+    apply_links(ctx, links);
+}
+
+
+
+std::pair<uint32_t, uint8_t> VertexSets::find(uint32_t x) {
+    uint32_t root = x;
+    uint32_t r = 0;
+    while (parent[root] != root) {
+        r += rel[root];
+        root = parent[root];
+    }
+    // Compress: every node on the path points at the root with its total rotation.
+    uint32_t node = x, acc = r;
+    while (parent[node] != root && node != root) {
+        const uint32_t next = parent[node];
+        const uint32_t nrel = rel[node];
+        parent[node] = root;
+        rel[node] = uint8_t(acc & 3);
+        acc -= nrel;
+        node = next;
+    }
+    return {root, uint8_t(r & 3)};
+}
+
+namespace {
+
+bool disjoint(const std::vector<uint32_t>& a, const std::vector<uint32_t>& b) {
+    size_t i = 0, j = 0;
+    while (i < a.size() && j < b.size()) {
+        if (a[i] == b[j]) return false;
+        if (a[i] < b[j])
+            ++i;
+        else
+            ++j;
+    }
+    return true;
+}
+
+}  // namespace
+
+size_t apply_links(Context& ctx, const std::vector<Link>& links) {
+    const GridPoints& grid = ctx.grid;
+    VertexSets& sets = ctx.sets;
+    const size_t n = grid.points.size();
+    auto images_of = [&](uint32_t root) -> std::vector<uint32_t>& {
+        if (sets.images[root].empty()) sets.images[root].push_back(grid.points[root].image);
+        return sets.images[root];
+    };
+    size_t applied = 0;
     for (const Link& l : links) {
-        const auto [rg, Rg] = uf.find(l.g);
-        const auto [rh, Rh] = uf.find(l.h);
+        const auto [rg, Rg] = sets.find(l.g);
+        const auto [rh, Rh] = sets.find(l.h);
         if (rg == rh) {
             // Same vertex already: the rotations must agree (d_root = d_g + Rg = d_g + rot + Rh).
             if (((Rg - l.rot - Rh) & 3) != 0 && !grid.points[l.g].singular && !grid.points[l.h].singular)
                 ++sets.rotation_conflicts;
             continue;
         }
-        if (!disjoint(uf.images_of(rg, grid), uf.images_of(rh, grid))) {
+        if (!disjoint(images_of(rg), images_of(rh))) {
             ++sets.rejected_same_image;
             continue;
         }
         // Attach the smaller set under the larger; rel makes d_root consistent for both sides.
         uint32_t child = rh, root = rg;
         uint8_t child_rel = uint8_t((Rg - l.rot - Rh + 8) & 3);  // d_rg = d_rh + child_rel
-        if (uf.images[rh].size() > uf.images[rg].size()) {
+        if (sets.images[rh].size() > sets.images[rg].size()) {
             child = rg;
             root = rh;
             child_rel = uint8_t((4 - child_rel) & 3);
         }
-        uf.parent[child] = root;
-        uf.rel[child] = child_rel;
+        sets.parent[child] = root;
+        sets.rel[child] = child_rel;
         std::vector<uint32_t> merged;
-        merged.reserve(uf.images[root].size() + uf.images[child].size());
-        std::merge(uf.images[root].begin(), uf.images[root].end(), uf.images[child].begin(), uf.images[child].end(),
-                   std::back_inserter(merged));
-        uf.images[root] = std::move(merged);
-        std::vector<uint32_t>().swap(uf.images[child]);
+        merged.reserve(sets.images[root].size() + sets.images[child].size());
+        std::merge(sets.images[root].begin(), sets.images[root].end(), sets.images[child].begin(),
+                   sets.images[child].end(), std::back_inserter(merged));
+        sets.images[root] = std::move(merged);
+        std::vector<uint32_t>().swap(sets.images[child]);
         ++sets.links;
+        ++applied;
     }
 
     // Vertices numbered by their smallest grid point.
@@ -247,7 +242,7 @@ void merge_grid_points(Context& ctx) {
     std::vector<uint32_t> vertex_of_root(n, kNone);
     uint32_t vertices = 0;
     for (uint32_t g = 0; g < n; ++g) {
-        const auto [root, rot] = uf.find(g);
+        const auto [root, rot] = sets.find(g);
         if (vertex_of_root[root] == kNone) vertex_of_root[root] = vertices++;
         sets.vertex_of_point[g] = vertex_of_root[root];
         sets.rot_to_vertex[g] = rot;
@@ -258,6 +253,7 @@ void merge_grid_points(Context& ctx) {
     sets.members.resize(n);
     std::vector<uint32_t> fill(sets.member_offset.begin(), sets.member_offset.end() - 1);
     for (uint32_t g = 0; g < n; ++g) sets.members[fill[sets.vertex_of_point[g]]++] = g;
+    return applied;
 }
 
 }  // namespace quad_detail

@@ -81,6 +81,8 @@ struct QuadExtractionStats {
     size_t singular_vertices = 0;   // closed fans with a non-zero rotation, over all images
     size_t set_aside_triangles = 0; // flipped, degenerate, or near a fold (left to other images)
     size_t merge_links = 0;         // cross-image identifications applied
+    size_t repair_merges = 0;       // of those, found by tracing (a line and the line back end at different points)
+    size_t completed_edges = 0;     // edges traced one way only (the other way ended nowhere)
     double seconds = 0.0;           // in all; then per step
     double seconds_charts = 0.0, seconds_grid_points = 0.0, seconds_merge = 0.0, seconds_faces = 0.0;
 };
