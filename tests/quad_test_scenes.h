@@ -294,35 +294,48 @@ struct BoxSetup {
     double pixel = 0.0;  // pixel spacing of the views
 };
 
-BoxSetup make_box_setup(const BoxCase& box, int resolution) {
+// Range images of `source`, and the box's face charts pulled back by `to_box` (surface point -> point on the
+// box, in box coordinates [0, size]): the box itself, or a solid projected onto it (a sphere).
+BoxSetup make_face_chart_setup(std::unique_ptr<CsgSource> source, const BoxCase& box,
+                               const std::function<Vec3(const Vec3&)>& to_box, int resolution, double quad_size) {
     BoxSetup b;
     b.box = box;
-    b.source = std::make_unique<CsgSource>(make_box(box.size()), "box");
-    const auto t0 = std::chrono::steady_clock::now();
+    b.source = std::move(source);
     const RangeImageSet set = render(*b.source, resolution);
     b.pixel = set.views[0].camera.pixel_spacing;
     b.atlas = build_atlas(set, fast_atlas());
-    const auto t1 = std::chrono::steady_clock::now();
     const Atlas& a = b.atlas;
-    const Vec3 shift = 0.5 * box.size();
     std::vector<int> chart(a.triangle_count());
     std::vector<std::array<V2, 3>> uv(a.triangle_count());
     for (uint32_t t = 0; t < a.triangle_count(); ++t) {
         // The face nearest the centroid (a triangle cutting across a crease can have any normal).
-        const Vec3 centroid = (corner(a, t, 0) + corner(a, t, 1) + corner(a, t, 2)) / 3.0 + shift;
-        chart[t] = box.face_of_point(centroid);
-        for (int c = 0; c < 3; ++c) uv[t][size_t(c)] = box.chart(chart[t], corner(a, t, c) + shift);
+        chart[t] = box.face_of_point(to_box((corner(a, t, 0) + corner(a, t, 1) + corner(a, t, 2)) / 3.0));
+        for (int c = 0; c < 3; ++c) uv[t][size_t(c)] = box.chart(chart[t], to_box(corner(a, t, c)));
     }
     std::array<std::array<Transition, 6>, 6> table;
     for (int f = 0; f < 6; ++f)
         for (int g = 0; g < 6; ++g)
             if (f / 2 != g / 2 || f == g) table[size_t(f)][size_t(g)] = box.transition(f, g);
     b.param = make_param(a, uv, chart, [&](int f, int g, const V2&, const V2&) { return table[size_t(f)][size_t(g)]; },
-                         box.s.maxCoeff());
-    const auto t2 = std::chrono::steady_clock::now();
-    std::printf("box setup: atlas %.3f s, parametrization %.3f s\n", std::chrono::duration<double>(t1 - t0).count(),
-                std::chrono::duration<double>(t2 - t1).count());
+                         quad_size);
     return b;
+}
+
+BoxSetup make_box_setup(const BoxCase& box, int resolution) {
+    const Vec3 shift = 0.5 * box.size();
+    return make_face_chart_setup(std::make_unique<CsgSource>(make_box(box.size()), "box"), box,
+                                 [shift](const Vec3& p) { return Vec3(p + shift); }, resolution, box.s.maxCoeff());
+}
+
+// A sphere of radius r with the cube map: a surface point goes to the cube [0, 2]^3 along its ray from the
+// centre, n quads along each cube edge.
+BoxSetup make_sphere_setup(double radius, int n, int resolution) {
+    BoxCase cube;
+    cube.n = {n, n, n};
+    cube.s = Vec3::Constant(2.0 / n);
+    return make_face_chart_setup(std::make_unique<CsgSource>(make_sphere(radius), "sphere"), cube,
+                                 [](const Vec3& p) { return Vec3(p / p.cwiseAbs().maxCoeff() + Vec3::Ones()); }, resolution,
+                                 0.5 * kPi * radius / n);
 }
 
 RangeView plane_view(int index, const Mat3& rotation, const Vec3& origin, double spacing, int w, int h,

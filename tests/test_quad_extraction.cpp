@@ -161,6 +161,22 @@ TEST_F(QuadTorus, PerturbedParametrizationGivesTheSameMesh) {
     EXPECT_EQ(flipped + degenerate, 2u);
 }
 
+// One image's coordinates replaced by noise (tens of quads across a triangle): the image is set aside and
+// the others give the same mesh.
+TEST_F(QuadTorus, GarbageInOneImageIsSetAside) {
+    const Atlas& a = *atlas_;
+    std::vector<std::array<V2, 3>> uv = torus_.corners(a);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> noise(-30.0, 30.0);
+    const AtlasImage& img = a.images[3];
+    for (uint32_t t = img.first_triangle; t < img.first_triangle + img.triangle_count; ++t)
+        for (int c = 0; c < 3; ++c) uv[t][size_t(c)] = V2(noise(rng), noise(rng));
+    const Parametrization p = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    const QuadExtraction q = extract_quads(a, p, source_);
+    expect_torus_grid(q, torus_, *source_, true);
+    EXPECT_GE(q.stats.set_aside_triangles, img.triangle_count / 2);
+}
+
 // The parametrization without any cross-image edge over a quarter of the torus: the copies of a vertex
 // there are not linked by the merge; tracing finds them (a line and the line back end at different copies)
 // and joins them, so the mesh is the same.
@@ -222,6 +238,38 @@ TEST(QuadBox, PerFaceChartsGiveTheRegularGrid) {
     std::printf("box %zu triangles: %zu grid points -> %zu vertices, %zu quads, %zu singular fans, %.3f s\n",
                 b.atlas.triangle_count(), q.stats.grid_points, q.stats.vertices, q.stats.quads, q.stats.singular_vertices,
                 q.stats.seconds);
+}
+
+// A sphere with the cube map: a smooth surface with eight valence-3 vertices where the cube's corners
+// project, each on a pixel of the corner views (the parametrization puts singular vertices on pixels).
+TEST(QuadSphere, CubeMapGivesSixGridsAndEightValence3Vertices) {
+    const int n = 5;
+    const BoxSetup b = make_sphere_setup(1.0, n, 48);
+    const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
+    const MeshCheck c = check_mesh(q.mesh);
+    EXPECT_EQ(c.faces, size_t(6 * n * n)) << summary(q);
+    EXPECT_EQ(c.non_quads, 0u);
+    EXPECT_TRUE(c.closed_manifold()) << "boundary " << c.boundary_edges << " nonmanifold " << c.nonmanifold_edges
+                                     << " same-direction " << c.same_direction_edges << " nonmanifold vertices "
+                                     << c.nonmanifold_vertices;
+    EXPECT_EQ(c.euler, 2);
+    EXPECT_EQ(c.components, 1u);
+    EXPECT_EQ(c.valence_count(3), 8);
+    EXPECT_EQ(c.valence_count(4), int(c.vertices) - 8);
+    EXPECT_GT(c.signed_volume, 0.0);
+    double worst = 0.0;
+    for (const Vec3& p : q.mesh.positions) worst = std::max(worst, std::abs(p.norm() - 1.0));
+    EXPECT_LT(worst, 1e-6);
+    // Away from the cube corners, every vertex is at an integer point of the cube map (within a pixel).
+    double worst_grid = 0.0;
+    for (const Vec3& p : q.mesh.positions) {
+        const Vec3 cube = p / p.cwiseAbs().maxCoeff() + Vec3::Ones();
+        const Vec3 from_corner = (cube - Vec3::Ones()).cwiseAbs() - Vec3::Ones();
+        if (from_corner.norm() < 2.5 / n) continue;
+        const V2 m = b.box.chart(b.box.face_of_point(cube), cube);
+        worst_grid = std::max(worst_grid, (m - V2(m.array().round())).norm());
+    }
+    EXPECT_LT(worst_grid * (0.5 * kPi / n), b.pixel);
 }
 
 // Two sheets 0.4 apart (closer than merge_distance = 0.5 quad sizes), joined only along the rim.

@@ -20,6 +20,8 @@ namespace {
 
 // Coordinates beyond this many quad units could overflow the fixed-point products.
 constexpr double kMaxCoordinate = double(int64_t(1) << 36);
+// A parametric edge longer than this many times its 3D length (in quad units) is not a parametrization's.
+constexpr double kMaxStretch = 8.0;
 
 int64_t to_fixed(double x, double snap_tolerance) {
     const double r = std::round(x);
@@ -367,6 +369,10 @@ void build_charts(Context& ctx) {
     tbb::parallel_for(size_t(0), images, [&](size_t i) {
         sanitize_image(atlas, param, ch, uint32_t(i), done, seed, reports[i]);
     });
+    // Seeds of the set-aside regions: flipped and degenerate triangles, and triangles stretched far beyond
+    // any distortion a parametrization keeps (a parametric edge over max(1, 8x) its 3D length in quad
+    // units): those are garbage, whose integer points would be false vertices.
+    const double inv_quad = 1.0 / param.quad_size;
     for (size_t t = 0; t < n; ++t) {
         if (!ch.active[t]) continue;
         const auto& c = ch.corner[t];
@@ -374,6 +380,14 @@ void build_charts(Context& ctx) {
         if (s < 0) ++ch.flipped;
         if (s == 0) ++ch.degenerate;
         if (s <= 0) seed[t] = 1;
+        for (int e = 0; e < 3 && !seed[t]; ++e) {
+            const double uv_length = (to_double(c[size_t((e + 1) % 3)]) - to_double(c[size_t(e)])).norm();
+            const double length = (corner_position(atlas, uint32_t(t), (e + 1) % 3) - corner_position(atlas, uint32_t(t), e)).norm() * inv_quad;
+            if (uv_length > std::max(1.0, kMaxStretch * length)) {
+                seed[t] = 1;
+                ++ch.stretched;
+            }
+        }
     }
     tbb::parallel_for(size_t(0), images, [&](size_t i) { exclude_around_folds(ch, atlas, uint32_t(i), seed, excluded); });
     for (size_t t = 0; t < n; ++t) {

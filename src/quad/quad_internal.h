@@ -128,7 +128,7 @@ struct Charts {
     // Per (triangle, corner): bit 3c set when the corner is a singular vertex (closed fan with a non-zero
     // rotation), so grid points there get a slot per traced direction rather than four.
     std::vector<uint8_t> singular_corner;
-    size_t flipped = 0, degenerate = 0, excluded = 0, singular_fans = 0;
+    size_t flipped = 0, degenerate = 0, stretched = 0, excluded = 0, singular_fans = 0;
     size_t corner_mismatches = 0;    // copies of a vertex further apart than 1e-3 before sanitation
 };
 

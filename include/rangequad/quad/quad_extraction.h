@@ -10,10 +10,11 @@
 //    through the same-image transitions, so all copies agree bit for bit; a closed fan whose transitions
 //    compose to a rotation is a singular vertex and is put on the rotation's fixed point (an integer point).
 //    Transitions (quarter turns plus integer translations) are then exact, and every topological decision
-//    below is an exact integer orientation test. Flipped and degenerate triangles, and fans whose summed
-//    parametric angle disagrees with their rotation, are set aside with the triangles around them that cover
-//    the same parametric area: the surface there is taken from the other images that see it (with 26 views
-//    every point is in several), rather than untangled inside one image.
+//    below is an exact integer orientation test. Flipped and degenerate triangles, triangles stretched far
+//    beyond any parametrization's distortion (garbage), and fans whose valence disagrees with their rotation
+//    are set aside with the triangles around them that cover the same parametric area: the surface there is
+//    taken from the other images that see it (with 26 views every point is in several), rather than
+//    untangled inside one image (QEx traces through fold-overs; with redundant images we need not).
 // 2. Grid points: the integer points of each remaining triangle, one per image for a point on a shared edge
 //    (the smaller triangle makes it) or a vertex (the fan's smallest triangle).
 // 3. Vertices: grid points of different images are one vertex when a cross-image edge maps one's integer
@@ -27,6 +28,9 @@
 //    both integers, so it ends at that image's copy of the same grid point). The line is shifted
 //    infinitesimally off every vertex (symbolic perturbation), so each crossing is decided exactly. Tracing
 //    across images is what closes quads that straddle image boundaries: no quad needs to lie in one image.
+//    Two repairs follow (QEx step 7): vertices the merge missed are joined when v's line reaches w and w's
+//    line back reaches v' != v within merge_distance (both one unit back from w along one iso-line); and an
+//    edge traced one way only (the other way found no image to continue in) is taken both ways.
 // 5. Faces: the half-edge v -> w pairs with w's edge back (by the arrival direction through the charts'
 //    rotations, or by target at singular vertices); the face left of it continues with w's next edge
 //    clockwise from the way back. Each half-edge is in at most one face, so no face is emitted twice; faces
