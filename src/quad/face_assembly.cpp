@@ -24,7 +24,6 @@ namespace quad_detail {
 namespace {
 
 constexpr uint32_t kMaxFaceSize = 8;
-constexpr size_t kMaxProblemsPerKind = 100;
 
 uint8_t rot_in(const GridPoints& grid, uint32_t point, uint32_t t) {
     for (uint32_t k = grid.triangle_offset[t]; k < grid.triangle_offset[t + 1]; ++k)
@@ -32,23 +31,9 @@ uint8_t rot_in(const GridPoints& grid, uint32_t point, uint32_t t) {
     return 0;
 }
 
-// Problems of one kind beyond a hundred are counted, not listed.
 struct ProblemLog {
     std::vector<ExtractionProblem>& out;
-    std::unordered_map<std::string, size_t> counts;
-    void add(const std::string& kind, const Vec3& where, const std::string& detail) {
-        if (++counts[kind] <= kMaxProblemsPerKind) add_problem(out, kind, where, detail);
-    }
-    void summarize() {
-        std::vector<std::pair<std::string, size_t>> over;
-        for (const auto& [kind, n] : counts)
-            if (n > kMaxProblemsPerKind) over.push_back({kind, n});
-        std::sort(over.begin(), over.end());
-        for (const auto& [kind, n] : over)
-            add_problem(out, kind, Vec3::Zero(),
-                        std::to_string(n - kMaxProblemsPerKind) + " more of this kind not listed (" + std::to_string(n) +
-                            " in all)");
-    }
+    void add(const std::string& kind, const Vec3& where, const std::string& detail) { add_problem(out, kind, where, detail); }
 };
 
 struct HalfEdge {
@@ -179,7 +164,7 @@ std::vector<Link> missed_merges(const Context& ctx, const Traced& tr) {
 }  // namespace
 
 void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out) {
-    ProblemLog log{ctx.problems, {}};
+    ProblemLog log{ctx.problems};
     Traced tr = trace_all(ctx);
     // Each round of joins can reveal more (the vertices' primaries change); a few rounds settle it.
     for (int round = 0; round < 4; ++round) {
@@ -337,6 +322,9 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
         std::vector<uint32_t> fo;
         for (uint32_t v : f) fo.push_back(out_index[v]);
         mesh.add_face(fo.begin(), fo.end());
+        if (f.size() != 4)
+            log.add("non_quad_face", grid.points[primary[f[0]]].position,
+                    "a face with " + std::to_string(f.size()) + " sides (the parametrization is not seamless here)");
         if (f.size() == 4)
             ++st.quads;
         else if (f.size() == 3)
@@ -401,7 +389,6 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
             }
         }
     }
-    log.summarize();
     st.grid_points = grid.points.size();
     st.vertices = used.size();
     st.traced_edges = traced;

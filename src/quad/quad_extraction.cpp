@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "quad_internal.h"
@@ -20,6 +21,21 @@ void check_options(const QuadExtractionOptions& o) {
     };
     if (!(o.merge_distance > 0.0 && o.merge_distance <= 2.0)) fail("merge_distance", o.merge_distance, "in (0, 2]");
     if (!(o.snap_tolerance >= 0.0 && o.snap_tolerance < 0.01)) fail("snap_tolerance", o.snap_tolerance, "in [0, 0.01)");
+}
+
+// Beyond a hundred problems of one kind, one entry gives the count (a broken input must not make a huge
+// report).
+std::vector<ExtractionProblem> capped(std::vector<ExtractionProblem> all) {
+    constexpr size_t kMaxPerKind = 100;
+    std::map<std::string, size_t> count;
+    std::vector<ExtractionProblem> kept;
+    for (auto& p : all)
+        if (++count[p.kind] <= kMaxPerKind) kept.push_back(std::move(p));
+    for (const auto& [kind, n] : count)
+        if (n > kMaxPerKind)
+            kept.push_back({kind, Vec3::Zero(),
+                            std::to_string(n - kMaxPerKind) + " more of this kind not listed (" + std::to_string(n) + " in all)"});
+    return kept;
 }
 
 }  // namespace
@@ -44,7 +60,7 @@ QuadExtraction extract_quads(const Atlas& atlas, const Parametrization& param, c
     out.stats.seconds_merge = lap();
     quad_detail::assemble_mesh(ctx, surface, out);
     out.stats.seconds_faces = lap();
-    out.problems = std::move(ctx.problems);
+    out.problems = capped(std::move(ctx.problems));
     out.stats.singular_vertices = ctx.charts.singular_fans;
     out.stats.set_aside_triangles = ctx.charts.excluded;
     out.stats.merge_links = ctx.sets.links;

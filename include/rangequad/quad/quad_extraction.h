@@ -62,13 +62,19 @@ struct QuadExtractionOptions {
     double snap_tolerance = 1e-6;
     // Move each output vertex onto the true surface (SceneSource::closest_point) when a source is given.
     bool snap_to_surface = true;
-    bool write_uv = false;          // fill PolyMesh::uv with each vertex's parametric coordinates
+    // Fill PolyMesh::uv with each vertex's integer coordinates in the chart of the image that traced it
+    // (charts of different images differ by their transitions, so these are for inspection, not texturing).
+    bool write_uv = false;
 };
 
 // Something extraction could not make right, with where it is.
+// Kinds: open_trace (an iso-line that no image continues: a hole in the coverage, or the surface's own
+// boundary), unpaired_edge, nonmanifold_face_rejected, non_quad_face, boundary_loop, nonmanifold_vertex,
+// fold_set_aside, singularity_moved / singularity_off_grid, inconsistent_fan, nonfinite_uv,
+// oversized_triangle. Beyond a hundred of one kind, one more entry gives the count.
 struct ExtractionProblem {
-    std::string kind;               // e.g. "open_trace", "nonmanifold_face_rejected", "boundary_loop"
-    Vec3 position = Vec3::Zero();
+    std::string kind;
+    Vec3 position = Vec3::Zero();   // where (zero for summaries)
     std::string detail;
 };
 
