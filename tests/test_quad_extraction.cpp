@@ -242,10 +242,7 @@ TEST(QuadBox, PerFaceChartsGiveTheRegularGrid) {
 
 // A sphere with the cube map: a smooth surface with eight valence-3 vertices where the cube's corners
 // project, each on a pixel of the corner views (the parametrization puts singular vertices on pixels).
-TEST(QuadSphere, CubeMapGivesSixGridsAndEightValence3Vertices) {
-    const int n = 5;
-    const BoxSetup b = make_sphere_setup(1.0, n, 48);
-    const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
+void expect_sphere_grid(const QuadExtraction& q, const BoxSetup& b, int n) {
     const MeshCheck c = check_mesh(q.mesh);
     EXPECT_EQ(c.faces, size_t(6 * n * n)) << summary(q);
     EXPECT_EQ(c.non_quads, 0u);
@@ -260,6 +257,16 @@ TEST(QuadSphere, CubeMapGivesSixGridsAndEightValence3Vertices) {
     double worst = 0.0;
     for (const Vec3& p : q.mesh.positions) worst = std::max(worst, std::abs(p.norm() - 1.0));
     EXPECT_LT(worst, 1e-6);
+}
+
+// A sphere with the cube map: a smooth surface with eight valence-3 vertices where the cube's corners
+// project, each on a pixel of the corner views (the parametrization puts singular vertices on pixels).
+TEST(QuadSphere, CubeMapGivesSixGridsAndEightValence3Vertices) {
+    const int n = 5;
+    const BoxSetup b = make_sphere_setup(1.0, n, 48);
+    const QuadExtraction q = extract_quads(b.atlas, b.param, b.source.get());
+    expect_sphere_grid(q, b, n);
+    EXPECT_TRUE(q.problems.empty()) << summary(q);
     // Away from the cube corners, every vertex is at an integer point of the cube map (within a pixel).
     double worst_grid = 0.0;
     for (const Vec3& p : q.mesh.positions) {
@@ -270,6 +277,20 @@ TEST(QuadSphere, CubeMapGivesSixGridsAndEightValence3Vertices) {
         worst_grid = std::max(worst_grid, (m - V2(m.array().round())).norm());
     }
     EXPECT_LT(worst_grid * (0.5 * kPi / n), b.pixel);
+
+    // A smooth offset of up to 0.1 quad per image (cross-image residuals up to 0.2) displaces every image
+    // against its singular vertices, which sit on integer points: the triangles around those fold and are
+    // set aside, and the other images give the same mesh.
+    Parametrization noisy = b.param;
+    for (uint32_t t = 0; t < b.atlas.triangle_count(); ++t)
+        for (int c = 0; c < 3; ++c) {
+            const Vec3 x = corner(b.atlas, t, c);
+            const double i = b.atlas.triangle_image[t];
+            noisy.corner_uv[t][size_t(c)] += 0.1 * V2(std::sin(3.0 * x.x() + 1.3 * i), std::cos(2.0 * x.y() + 0.7 * x.z() + 2.1 * i));
+        }
+    const QuadExtraction qn = extract_quads(b.atlas, noisy, b.source.get());
+    expect_sphere_grid(qn, b, n);
+    EXPECT_GT(qn.stats.set_aside_triangles, 0u);
 }
 
 // Two sheets 0.4 apart (closer than merge_distance = 0.5 quad sizes), joined only along the rim.
@@ -371,5 +392,20 @@ TEST(QuadMeasure, DISABLED_TorusAt200) {
                     atlas_s, a.triangle_count(), p.edges.size(), q.stats.quads, torus.n1 * torus.n2, q.stats.vertices,
                     int(c.closed_manifold()), c.euler, q.problems.size(), q.stats.seconds, q.stats.seconds_charts,
                     q.stats.seconds_grid_points, q.stats.seconds_merge, q.stats.seconds_faces);
+        // The same with the cross-image noise of the perturbation test.
+        std::vector<std::array<V2, 3>> uv = torus.corners(a);
+        for (uint32_t t = 0; t < a.triangle_count(); ++t)
+            for (int c = 0; c < 3; ++c) {
+                const Vec3 x = corner(a, t, c);
+                const uint32_t i = a.triangle_image[t];
+                uv[t][size_t(c)] += 0.05 * V2(std::sin(3.0 * x.x() + 1.3 * i), std::cos(2.0 * x.y() + 0.7 * x.z() + 2.1 * i));
+            }
+        const Parametrization pn = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), translation_only, 2 * kPi / torus.n1);
+        const QuadExtraction qn = extract_quads(a, pn, &src);
+        const MeshCheck cn = check_mesh(qn.mesh);
+        std::printf("  with cross-image noise 0.05: %zu quads, closed manifold %d, euler %ld, %zu problems, %zu repair merges, "
+                    "%zu completed edges; %.3f s\n",
+                    qn.stats.quads, int(cn.closed_manifold()), cn.euler, qn.problems.size(), qn.stats.repair_merges,
+                    qn.stats.completed_edges, qn.stats.seconds);
     }
 }

@@ -18,8 +18,8 @@ namespace quad_detail {
 
 namespace {
 
-// Coordinates beyond this many quad units could overflow the fixed-point products.
-constexpr double kMaxCoordinate = double(int64_t(1) << 36);
+// Coordinates beyond this many quad units would overflow the grid points' 32-bit integer coordinates.
+constexpr double kMaxCoordinate = double(int64_t(1) << 30);
 // A parametric edge longer than this many times its 3D length (in quad units) is not a parametrization's.
 constexpr double kMaxStretch = 8.0;
 
