@@ -159,11 +159,13 @@ Parametrization make_param(const Atlas& atlas, const std::vector<std::array<V2, 
         for (int e = 0; e < 3; ++e) {
             if (nb[size_t(e)] <= int64_t(t)) continue;
             const uint32_t o = uint32_t(nb[size_t(e)]);
-            // A shared corner.
-            const auto px = atlas.corner_pixel(t, e);
+            // The shared corner further from the parametric origin (a rotation about the origin, as at the
+            // cut of a cone there, is told apart only away from it).
+            const int ce = uv[t][size_t(e)].norm() >= uv[t][size_t((e + 1) % 3)].norm() ? e : (e + 1) % 3;
+            const auto px = atlas.corner_pixel(t, ce);
             int co = 0;
             while (atlas.corner_pixel(o, co) != px) ++co;
-            edge(t, o, true, uv[t][size_t(e)], uv[o][size_t(co)]);
+            edge(t, o, true, uv[t][size_t(ce)], uv[o][size_t(co)]);
         }
         for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) {
             const Overlap& ov = atlas.overlaps[k];
@@ -186,6 +188,14 @@ Parametrization make_param(const Atlas& atlas, const std::vector<std::array<V2, 
 }
 
 Transition translation_only(int, int, const V2& qa, const V2& qb) { return {0, V2((qb - qa).array().round())}; }
+
+// The quarter turn taking qa nearest to qb, and the integer translation left.
+Transition best_rotation(int, int, const V2& qa, const V2& qb) {
+    int best = 0;
+    for (int r = 1; r < 4; ++r)
+        if ((rot(qa, r) - qb).norm() < (rot(qa, best) - qb).norm()) best = r;
+    return {best, V2((qb - rot(qa, best)).array().round())};
+}
 
 // Extraction needs the triangles and the overlap pairs, not the energy weights; one closure pass keeps the
 // flat faces' many overlaps cheap to build.

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <functional>
 #include <map>
 #include <numeric>
@@ -338,6 +339,91 @@ TEST(QuadOpenSquare, TwoOverlappingViewsGiveOneGridWithOneBoundaryLoop) {
         const Vec3 nrm = (q.mesh.positions[v[1]] - q.mesh.positions[v[0]]).cross(q.mesh.positions[v[2]] - q.mesh.positions[v[0]]);
         EXPECT_GT(nrm.z(), 0.0);
     }
+}
+
+// The same views with a cone of five quads at the square's centre c (a pixel vertex of view 0): w =
+// s (z - c)^(5/4), z = x + i y, conformal away from c, its branch cut along the ray to -x a same-image
+// transition of a quarter turn. Every grid point of that map inside the covered square is one vertex, the
+// centre with valence 5, every other interior vertex with valence 4.
+TEST(QuadOpenSquare, ConeOfFiveQuadsAtAPixel) {
+    const RangeImageSet set = open_square_views();
+    const Atlas a = build_atlas(set);
+    const std::complex<double> centre(5.0, 5.0);
+    const double s = 0.5;
+    auto w_of = [&](const Vec3& x, double reference_arg, bool use_reference) {
+        const std::complex<double> z = std::complex<double>(x.x(), x.y()) - centre;
+        double arg = std::arg(z);
+        if (use_reference) arg += 2 * kPi * std::round((reference_arg - arg) / (2 * kPi));
+        const std::complex<double> w = s * std::pow(std::abs(z), 1.25) * std::exp(std::complex<double>(0.0, 1.25 * arg));
+        return std::make_pair(V2(w.real(), w.imag()), arg);
+    };
+    std::vector<std::array<V2, 3>> uv(a.triangle_count());
+    for (uint32_t t = 0; t < a.triangle_count(); ++t) {
+        // Corners unwrapped next to the corner furthest from the centre (the centre's own argument is arbitrary).
+        int far = 0;
+        for (int c = 1; c < 3; ++c)
+            if ((corner(a, t, c).head<2>() - V2(5, 5)).norm() > (corner(a, t, far).head<2>() - V2(5, 5)).norm()) far = c;
+        const double arg0 = w_of(corner(a, t, far), 0.0, false).second;
+        for (int c = 0; c < 3; ++c) uv[t][size_t(c)] = w_of(corner(a, t, c), arg0, true).first;
+    }
+    const Parametrization p = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), best_rotation, 1.0);
+    const QuadExtraction q = extract_quads(a, p, nullptr);
+    const MeshCheck c = check_mesh(q.mesh);
+    EXPECT_EQ(c.non_quads, 0u) << summary(q);
+    EXPECT_EQ(c.nonmanifold_edges + c.same_direction_edges + c.nonmanifold_vertices + c.degenerate_faces, 0u);
+    EXPECT_EQ(c.components, 1u);
+    EXPECT_EQ(c.euler, 1);  // a disk
+    EXPECT_EQ(q.stats.boundary_loops, 1u);
+    EXPECT_EQ(q.stats.singular_vertices, 1u);
+    // The grid points of the map, brute force: integer w with its argument in (-5 pi / 4, 5 pi / 4], the
+    // ones in the overlapping ranges counted on both sheets; z = c + (w / s)^(4/5).
+    auto inner = [](const V2& x, double margin) {
+        return x.x() > -0.6 + margin && x.x() < 10.6 - margin && x.y() > -0.6 + margin && x.y() < 10.6 - margin;
+    };
+    std::vector<V2> expected;
+    for (int i = -12; i <= 12; ++i)
+        for (int j = -12; j <= 12; ++j) {
+            const double theta = std::atan2(double(j), double(i));
+            for (double arg : {theta - 2 * kPi, theta, theta + 2 * kPi}) {
+                if (!(arg > -1.25 * kPi && arg <= 1.25 * kPi) || (i == 0 && j == 0 && arg != theta)) continue;
+                const double rho = std::pow(std::hypot(i, j) / s, 0.8);
+                expected.push_back(V2(5.0 + rho * std::cos(0.8 * arg), 5.0 + rho * std::sin(0.8 * arg)));
+            }
+        }
+    // Well inside (1.5 quads from the square's edge) every expected point is a vertex, and nothing else is.
+    const double margin = 1.5;
+    size_t expected_inside = 0, found_inside = 0;
+    for (const V2& e : expected) expected_inside += inner(e, margin);
+    for (const Vec3& x : q.mesh.positions) {
+        if (!inner(x.head<2>(), margin)) continue;
+        ++found_inside;
+        double nearest = 1e9;
+        for (const V2& e : expected) nearest = std::min(nearest, (e - x.head<2>()).norm());
+        // The map is linear per triangle: off by the interpolation error of a curved map, far below a quad.
+        EXPECT_LT(nearest, 0.01) << "a vertex at (" << x.x() << ", " << x.y() << ") off the grid";
+    }
+    EXPECT_EQ(found_inside, expected_inside);
+    EXPECT_GT(expected_inside, 40u);
+    // The centre has valence 5; every vertex inside has valence 4.
+    std::vector<std::set<uint32_t>> neighbours(q.mesh.vertex_count());
+    for (size_t f = 0; f < q.mesh.face_count(); ++f)
+        for (uint32_t k = 0; k < q.mesh.face_size(f); ++k) {
+            const uint32_t u = q.mesh.face(f)[k], v = q.mesh.face(f)[(k + 1) % q.mesh.face_size(f)];
+            neighbours[u].insert(v);
+            neighbours[v].insert(u);
+        }
+    size_t centre_found = 0;
+    for (size_t v = 0; v < q.mesh.vertex_count(); ++v) {
+        const V2 x = q.mesh.positions[v].head<2>();
+        if (!inner(x, margin)) continue;
+        if ((x - V2(5, 5)).norm() < 1e-6) {
+            ++centre_found;
+            EXPECT_EQ(neighbours[v].size(), 5u);
+        } else {
+            EXPECT_EQ(neighbours[v].size(), 4u) << "at (" << x.x() << ", " << x.y() << ")";
+        }
+    }
+    EXPECT_EQ(centre_found, 1u);
 }
 
 // ---------------------------------------------------------------------------------------------------------
