@@ -317,25 +317,25 @@ void build_charts(Context& ctx) {
     ch.neighbor.assign(n, {});
     ch.singular_corner.assign(n, 0);
     const double snap = ctx.options.snap_tolerance;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t t = range.begin(); t < range.end(); ++t) {
+            if (!param.active[t]) continue;
+            bool finite = true;
+            for (int c = 0; c < 3; ++c) {
+                const Vec2& q = param.corner_uv[t][size_t(c)];
+                finite = finite && std::isfinite(q.x()) && std::isfinite(q.y()) && std::abs(q.x()) < kMaxCoordinate &&
+                         std::abs(q.y()) < kMaxCoordinate;
+            }
+            if (!finite) continue;
+            ch.active[t] = 1;
+            for (int c = 0; c < 3; ++c) {
+                const Vec2& q = param.corner_uv[t][size_t(c)];
+                ch.corner[t][size_t(c)] = {to_fixed(q.x(), snap), to_fixed(q.y(), snap)};
+            }
+        }
+    });
     size_t nonfinite = 0;
-    for (size_t t = 0; t < n; ++t) {
-        if (!param.active[t]) continue;
-        bool finite = true;
-        for (int c = 0; c < 3; ++c) {
-            const Vec2& q = param.corner_uv[t][size_t(c)];
-            finite = finite && std::isfinite(q.x()) && std::isfinite(q.y()) && std::abs(q.x()) < kMaxCoordinate &&
-                     std::abs(q.y()) < kMaxCoordinate;
-        }
-        if (!finite) {
-            ++nonfinite;
-            continue;
-        }
-        ch.active[t] = 1;
-        for (int c = 0; c < 3; ++c) {
-            const Vec2& q = param.corner_uv[t][size_t(c)];
-            ch.corner[t][size_t(c)] = {to_fixed(q.x(), snap), to_fixed(q.y(), snap)};
-        }
-    }
+    for (size_t t = 0; t < n; ++t) nonfinite += param.active[t] && !ch.active[t];
     if (nonfinite > 0)
         add_problem(ctx.problems, "nonfinite_uv", Vec3::Zero(),
                     std::to_string(nonfinite) + " active triangles have non-finite or huge coordinates; left out");

@@ -77,7 +77,7 @@ Traced trace_all(const Context& ctx) {
     tbb::parallel_for(size_t(0), nv, [&](size_t v) {
         const GridPoint& p = grid.points[primary[v]];
         if (p.singular)
-            slots[v] = point_slots(ctx, primary[v]);
+            slots[v] = singular_slots(ctx, primary[v]);
         else
             slots[v].resize(4);
     });

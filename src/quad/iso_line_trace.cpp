@@ -168,14 +168,7 @@ struct Tracer {
     }
 };
 
-// The triangle around grid point g (with its chart's coordinates of g) that the line in direction d of g's
-// reference chart starts in, or kNone.
-struct Start {
-    uint32_t triangle = kNone;
-    FPoint p;
-    int dir = 0;
-};
-
+// Grid point g's coordinates in the chart of triangle t touching it, and the rotation from g's chart to t's.
 FPoint coords_in(const Context& ctx, uint32_t g, uint32_t t, uint8_t* rot) {
     const GridPoints& grid = ctx.grid;
     for (uint32_t k = grid.triangle_offset[t]; k < grid.triangle_offset[t + 1]; ++k)
@@ -222,27 +215,10 @@ TraceEnd trace_from_point(const Context& ctx, uint32_t from, int dir) {
     return none;
 }
 
-std::vector<Slot> point_slots(const Context& ctx, uint32_t point) {
+std::vector<Slot> singular_slots(const Context& ctx, uint32_t point) {
     const GridPoint& g = ctx.grid.points[point];
     const Charts& ch = ctx.charts;
     std::vector<Slot> slots;
-    if (!g.singular) {
-        slots.resize(4);
-        for (int dir = 0; dir < 4; ++dir) {
-            slots[size_t(dir)].dir = uint8_t(dir);
-            for (uint32_t k = g.incidence_begin; k < g.incidence_end; ++k) {
-                const Incidence& inc = ctx.grid.incidences[k];
-                uint8_t rot = 0;
-                const FPoint p = coords_in(ctx, point, inc.triangle, &rot);
-                const int d = (dir + rot) & 3;
-                if (contains_perturbed(ch.corner[inc.triangle], p, d, +1)) {
-                    slots[size_t(dir)] = {inc.triangle, uint8_t(d)};
-                    break;
-                }
-            }
-        }
-        return slots;
-    }
     // A singular vertex: its fan counter-clockwise, in each triangle the directions inside its corner.
     for (uint32_t k = g.incidence_begin; k < g.incidence_end; ++k) {
         const Incidence& inc = ctx.grid.incidences[k];

@@ -233,8 +233,6 @@ void for_each_cross(const Atlas& atlas, const Charts& ch, uint32_t t, F&& f) {
     }
 }
 
-// The fan of triangles around corner c of triangle t, through same-image parametrization edges, in
-// counter-clockwise order (seen from outside). A closed fan starts at t; an open one at its clockwise end.
 // A vector of at most N elements without heap storage (fans are walked millions of times).
 template <class T, size_t N>
 struct SmallVector {
@@ -250,6 +248,8 @@ struct SmallVector {
     const T* end() const { return items.data() + count; }
 };
 
+// The fan of triangles around corner c of triangle t, through same-image parametrization edges, in
+// counter-clockwise order (seen from outside). A closed fan starts at t; an open one at its clockwise end.
 struct Fan {
     static constexpr size_t kMax = 16;  // a grid vertex has at most 6 triangles
     SmallVector<std::pair<uint32_t, uint8_t>, kMax> members;  // (triangle, corner)
@@ -284,14 +284,14 @@ TraceEnd trace_from_point(const Context& ctx, uint32_t from, int dir);
 // Traces from a singular grid point's slot: start triangle and direction in that triangle's chart.
 TraceEnd trace_from_slot(const Context& ctx, uint32_t from, uint32_t start_triangle, int dir);
 
-// Outgoing directions of a grid point in counter-clockwise order: (start triangle, direction in that
-// triangle's chart). Regular points: exactly four, index = direction in the reference chart, triangle
-// kNone where the direction leaves the image at the point itself.
+// The outgoing directions of a singular grid point (3 or 5 for a quarter-turn cone) in counter-clockwise
+// order: start triangle of its fan and direction in that triangle's chart. (A regular point's four
+// directions are those of its reference chart.)
 struct Slot {
     uint32_t triangle = kNone;
     uint8_t dir = 0;
 };
-std::vector<Slot> point_slots(const Context& ctx, uint32_t point);
+std::vector<Slot> singular_slots(const Context& ctx, uint32_t point);
 
 void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out);
 
