@@ -162,6 +162,25 @@ TEST_F(QuadTorus, PerturbedParametrizationGivesTheSameMesh) {
     EXPECT_EQ(flipped + degenerate, 2u);
 }
 
+// The contract asks for edges sorted by (a, b) with a < b; given in any order and either way round (with
+// the transition inverted), the mesh is the same.
+TEST_F(QuadTorus, EdgesInAnyOrderGiveTheSameMesh) {
+    const Atlas& a = *atlas_;
+    const Parametrization p = make_param(a, torus_.corners(a), std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    Parametrization shuffled = p;
+    std::mt19937 rng(5);
+    std::shuffle(shuffled.edges.begin(), shuffled.edges.end(), rng);
+    for (size_t k = 0; k < shuffled.edges.size(); k += 2) {
+        ParamEdge& e = shuffled.edges[k];
+        std::swap(e.a, e.b);
+        e.translation = {-e.translation[0], -e.translation[1]};  // rotation 0: the inverse is the negation
+    }
+    const QuadExtraction q1 = extract_quads(a, p, source_), q2 = extract_quads(a, shuffled, source_);
+    EXPECT_EQ(q1.mesh.face_vertices, q2.mesh.face_vertices);
+    EXPECT_EQ(q1.mesh.positions, q2.mesh.positions);
+    EXPECT_EQ(q2.stats.quads, size_t(torus_.n1 * torus_.n2));
+}
+
 // One image's coordinates replaced by noise (tens of quads across a triangle): the image is set aside and
 // the others give the same mesh.
 TEST_F(QuadTorus, GarbageInOneImageIsSetAside) {
