@@ -19,6 +19,9 @@ namespace quad_detail {
 namespace {
 
 constexpr int kMaxWalk = 8;
+// Links searched from each grid point, to the next images up: a vertex seen by k images needs k - 1 links
+// (a chain is enough for union-find); two give some redundancy at a fraction of the k (k - 1) / 2 of all.
+constexpr size_t kLinksPerPoint = 2;
 
 // Closed point location (no perturbation) by a straight walk through usable same-image triangles.
 bool walk_to(const Charts& ch, uint32_t& t, FPoint& q, Xform& x) {
@@ -88,6 +91,7 @@ void point_links(const Context& ctx, uint32_t g, double max_distance, std::vecto
         });
         uint32_t done_image = kNone;
         for (const Candidate& cand : candidates) {
+            if (linked_images.size() >= kLinksPerPoint) break;
             if (cand.image == done_image) continue;
             if (std::find(linked_images.begin(), linked_images.end(), cand.image) != linked_images.end()) continue;
             uint32_t s = cand.triangle;
