@@ -20,7 +20,8 @@
 // 3. Vertices: grid points of different images are one vertex when a cross-image edge maps one's integer
 //    coordinates exactly onto the other's and they are within merge_distance in 3D. Only overlap edges are
 //    followed (the atlas never overlaps opposite sheets), so two sheets of a thin wall are never joined.
-//    Links apply in order of 3D distance, never putting two points of one image in one vertex.
+//    Links apply in order of 3D distance, never putting two points of one image in one vertex. Each
+//    point searches the images above its own until two links (a chain of links is enough).
 // 4. Edges: from each vertex, in each of its directions (4, or the 3 / 5 of a singular vertex's fan), the
 //    iso-line is traced to the next grid point: across the triangles of one image through their
 //    transitions (so cuts inside an image are crossed), and where that image ends, or a fold was set aside,
@@ -41,6 +42,11 @@
 //    face their camera (outward) and the parametrization preserves orientation.
 // Problems (traces that end nowhere, unpaired edges, rejected faces, boundary loops, non-manifold vertices,
 // singular vertices off the grid) are reported with 3D positions; extraction itself never throws for them.
+//
+// Limits: a singular vertex must have its whole fan in one image (one image must see the disk around it);
+// its position is its pixel's, which is within a pixel of the cone, not on it. A vertex on a sharp crease
+// comes from triangles cutting across the crease, so it sits up to a fraction of a pixel inside, and
+// closest_point moves it onto the nearer face rather than onto the crease.
 //
 // Deterministic: the result does not depend on the number of threads.
 #include <cstddef>
