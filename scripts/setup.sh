@@ -5,7 +5,9 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config libopenvdb-dev libboost-iostreams-dev libembree-dev libeigen3-dev libtbb-dev
           libopenexr-dev libimath-dev libsuitesparse-dev nlohmann-json3-dev libcli11-dev libgtest-dev
-          libbenchmark-dev zlib1g-dev)
+          libbenchmark-dev zlib1g-dev libopenblas0-serial)
+# libopenblas0-serial: CHOLMOD's supernodal factorization (the parametrization's solve) runs 3x faster on it
+# than on the reference BLAS; the serial build keeps results independent of the thread count.
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

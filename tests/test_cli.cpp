@@ -186,3 +186,40 @@ TEST_F(Cli, FieldRejectsBadInputWithoutWriting) {
     EXPECT_EQ(r.code, 2);
     EXPECT_EQ(files_besides({"bad.json", "dirs.txt"}), 0u);
 }
+
+TEST_F(Cli, MeshOfATorusIsAValidGenusOneQuadMeshThatCheckAccepts) {
+    write("torus.json", R"({"root": {"type": "torus", "major_radius": 1.0, "minor_radius": 0.4}})");
+    const CliRun r = run("mesh " + path("torus.json") + " --resolution 40 --quad-size 0.25 -o " + path("t.obj") +
+                         " --stats " + path("t.json"));
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    std::ifstream in(path("t.json"));
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_TRUE(j["valid"].get<bool>());
+    EXPECT_EQ(j["faces"].get<size_t>(), j["quads"].get<size_t>());
+    ASSERT_EQ(j["genus"].size(), 1u);
+    EXPECT_EQ(j["genus"][0].get<int>(), 1);
+    // A torus has no singular vertices; its area over the quad size squared bounds the count loosely (the
+    // seamless grid must stretch around the hole).
+    EXPECT_EQ(j["singular_vertices"].get<size_t>(), 0u);
+    const double area = 4 * 3.14159265358979 * 3.14159265358979 * 1.0 * 0.4;
+    EXPECT_GT(j["quads"].get<double>(), 0.6 * area / (0.25 * 0.25));
+    EXPECT_LT(j["quads"].get<double>(), 1.2 * area / (0.25 * 0.25));
+    EXPECT_EQ(j["seam_residual_max"].get<double>(), j["seam_residual_max"].get<double>());  // present, a number
+    const CliRun c = run("check " + path("t.obj"));
+    EXPECT_EQ(c.code, 0) << c.out << c.err;
+    // Msh for Gmsh, triangulated.
+    const CliRun m = run("mesh " + path("torus.json") + " --resolution 40 --quad-size 0.25 --triangulate -q -o " + path("t.msh"));
+    EXPECT_EQ(m.code, 0) << m.err;
+    EXPECT_TRUE(fs::exists(path("t.msh")));
+}
+
+TEST_F(Cli, MeshRefusesBadOutputsAndTinyQuadsWritingNothing) {
+    write("torus.json", R"({"root": {"type": "torus", "major_radius": 1.0, "minor_radius": 0.4}})");
+    CliRun r = run("mesh " + path("torus.json") + " --resolution 24 -o " + path("t.stl"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(".obj, .ply or .msh"), std::string::npos) << r.err;
+    r = run("mesh " + path("torus.json") + " --resolution 24 --quad-size 0.01 -o " + path("t.obj"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("raise the resolution"), std::string::npos) << r.err;
+    EXPECT_EQ(files_besides({"torus.json"}), 0u);
+}

@@ -21,6 +21,7 @@
 #include "rangequad/field/atlas_field.h"
 #include "rangequad/field/field_io.h"
 #include "rangequad/io/poly_mesh_io.h"
+#include "rangequad/pipeline/pipeline.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/quad/bem_check.h"
@@ -57,16 +58,47 @@ struct RenderArgs {
     std::string preview;
 };
 
-struct FieldArgs {
-    InputArgs in;
-    std::string output;
-    std::string stats;
-    std::string preview;
-    bool verbose = false;
+// Atlas and field options shared by the commands that build an atlas.
+struct AtlasArgs {
     double max_view_angle = 60.0;
     double epsilon_d = 1.0;
     double epsilon_n = 30.0;
     std::string field_file;
+};
+
+struct FieldArgs {
+    InputArgs in;
+    AtlasArgs atlas;
+    std::string output;
+    std::string stats;
+    std::string preview;
+    bool verbose = false;
+};
+
+struct ParamArgs {
+    InputArgs in;
+    AtlasArgs atlas;
+    std::string output;
+    std::string stats;
+    bool verbose = false;
+    double quad_size = 0.0;
+    double quads = 0.0;
+    double omega = ParamOptions{}.omega;
+    bool relaxed = false;
+};
+
+struct MeshArgs {
+    InputArgs in;
+    AtlasArgs atlas;
+    std::string output;
+    std::string stats;
+    bool verbose = false;
+    double quad_size = 0.0;
+    double quads = 0.0;
+    bool triangulate = false;
+    bool msh22 = false;
+    bool uv = false;
+    bool keep_invalid = false;
 };
 
 struct PreviewArgs {
@@ -130,8 +162,32 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
     cmd->add_flag("-q,--quiet", a.quiet, "Print nothing but errors");
 }
 
+void add_atlas_options(CLI::App* cmd, AtlasArgs& a) {
+    cmd->add_option("--max-view-angle", a.max_view_angle,
+                    "Keep triangles facing their camera within this angle (degrees, default 60)")
+        ->check(CLI::Range(1.0, 90.0));
+    cmd->add_option("--epsilon-d", a.epsilon_d, "Overlap plane distance threshold, in pixel spacings (default 1)")
+        ->check(CLI::Range(0.0, 100.0));
+    cmd->add_option("--epsilon-n", a.epsilon_n, "Overlap normal threshold, degrees (default 30)")
+        ->check(CLI::Range(0.0, 180.0));
+    cmd->add_option("--field-file", a.field_file, "Use this per-triangle field (lines \"dx dy dz\") instead of solving");
+}
+
+void add_quad_size_options(CLI::App* cmd, double& quad_size, double& quads) {
+    auto* h = cmd->add_option("--quad-size", quad_size, "Edge length of the output quads, in scene units")->check(CLI::PositiveNumber);
+    cmd->add_option("--quads", quads, "Approximate number of quads (default 3000)")->check(CLI::PositiveNumber)->excludes(h);
+}
+
+AtlasOptions atlas_options(const AtlasArgs& a) {
+    AtlasOptions o;
+    o.max_view_angle_deg = a.max_view_angle;
+    o.epsilon_d = a.epsilon_d;
+    o.epsilon_n_deg = a.epsilon_n;
+    return o;
+}
+
 // Renders the input scene, or reads the input range images.
-RangeImageSet obtain_range_images(const InputArgs& a) {
+RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
@@ -166,6 +222,7 @@ RangeImageSet obtain_range_images(const InputArgs& a) {
     }
     AcquisitionReport rep;
     RangeImageSet set = acquire_range_images(*scene.source, ao, &rep);
+    if (source_out) *source_out = std::move(scene.source);
     if (!a.quiet) {
         std::printf("%d views at %d px across, pixel spacing %.6g: %zu rays, %zu hits in %.2f s (%.2f M hits/s)\n",
                     ao.views, ao.resolution, rep.pixel_spacing, rep.rays, rep.hits, rep.seconds,
@@ -205,16 +262,9 @@ int run_field(const FieldArgs& a) {
     const auto start = std::chrono::steady_clock::now();
     const RangeImageSet set = obtain_range_images(a.in);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    AtlasOptions ao;
-    ao.max_view_angle_deg = a.max_view_angle;
-    ao.epsilon_d = a.epsilon_d;
-    ao.epsilon_n_deg = a.epsilon_n;
-    const Atlas atlas = build_atlas(set, ao);
+    const Atlas atlas = build_atlas(set, atlas_options(a.atlas));
     AtlasFieldOptions fo;
-    if (!a.field_file.empty()) {
-        std::vector<Vec3f> given = read_field_file(a.field_file, atlas.triangle_count());
-        fo.given_directions = std::move(given);
-    }
+    if (!a.atlas.field_file.empty()) fo.given_directions = read_field_file(a.atlas.field_file, atlas.triangle_count());
     const AtlasField field = compute_atlas_field(atlas, set, fo);
     const AtlasStats& st = atlas.stats;
     if (!a.in.quiet) {
@@ -266,11 +316,187 @@ int run_field(const FieldArgs& a) {
                         {"overlaps", st.seconds_overlaps},     {"weights", st.seconds_weights},
                         {"features", field.seconds_features},  {"solve", field.seconds_solve},
                         {"topology", field.seconds_topology}};
-        const std::string text = j.dump(2) + "\n";
-        write_text_file(a.stats, text);
+        write_text_file(a.stats, j.dump(2) + "\n");
         if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
     }
     return 0;
+}
+
+nlohmann::json param_stats_json(const ParametrizedAtlas& r, double seconds_acquire) {
+    const ParamStats& s = r.param.stats;
+    nlohmann::json j;
+    j["triangles"] = s.triangles;
+    j["atlas_triangles"] = r.atlas.triangle_count();
+    j["quad_size"] = r.param.quad_size;
+    j["flipped_triangles"] = s.flipped_triangles;
+    j["seam_residual_max"] = s.seam_residual_max;
+    j["overlap_residual_median"] = s.overlap_residual_median;
+    j["overlap_residual_p95"] = s.overlap_residual_p95;
+    j["overlap_residual_max"] = s.overlap_residual_max;
+    j["integer_variables"] = s.integer_variables;
+    j["integer_variables_free"] = s.integer_variables_free;
+    j["singularity_index_sum"] = s.singularity_index_sum_quarters / 4.0;
+    j["singularities"] = r.param.singularities.size();
+    j["unknowns"] = {{"corners", s.corner_unknowns},
+                     {"vertices", s.vertex_unknowns},
+                     {"solver_variables", s.solver_variables},
+                     {"after_elimination", s.reduced_variables}};
+    j["translation_variables"] = {{"edges", s.translation_variables_initial},
+                                  {"after_step1", s.translation_variables_step1},
+                                  {"after_step2", s.translation_variables_step2},
+                                  {"after_step3", s.translation_variables_step3}};
+    j["constraints"] = s.constraints;
+    j["rounding_rounds"] = s.rounding_rounds;
+    j["energy"] = s.energy;
+    j["angle_distortion_deg"] = {{"median", s.angle_distortion_median_deg}, {"p95", s.angle_distortion_p95_deg}};
+    j["area_distortion"] = {{"median", s.area_distortion_median}, {"p95", s.area_distortion_p95}};
+    j["seconds"] = {{"acquisition", seconds_acquire}, {"atlas", r.seconds.atlas},        {"field", r.seconds.field},
+                    {"param", r.seconds.param},       {"param_setup", s.seconds_setup},  {"param_reduction", s.seconds_reduction},
+                    {"param_assembly", s.seconds_assembly}, {"param_solve", s.seconds_solve}};
+    return j;
+}
+
+PipelineOptions pipeline_options(const AtlasArgs& atlas, double quad_size, double quads) {
+    PipelineOptions o;
+    o.atlas = atlas_options(atlas);
+    o.param.quad_size = quad_size;
+    o.param.target_quads = quads;
+    return o;
+}
+
+void print_param_summary(const ParametrizedAtlas& r) {
+    const ParamStats& s = r.param.stats;
+    std::printf("atlas: %zu range images, %zu triangles, %zu overlap pairs; field: %zu singularities, %zu triangles removed\n",
+                r.atlas.images.size(), r.atlas.triangle_count(), r.atlas.stats.overlap_pairs, r.field.singularities.size(),
+                r.field.removed_count);
+    std::printf("param: quad size %.6g, %zu triangles, %zu vertex unknowns, translations %zu -> %zu -> %zu -> %zu, "
+                "%zu integers (%zu free), %d rounding rounds\n",
+                r.param.quad_size, s.triangles, s.vertex_unknowns, s.translation_variables_initial, s.translation_variables_step1,
+                s.translation_variables_step2, s.translation_variables_step3, s.integer_variables, s.integer_variables_free,
+                s.rounding_rounds);
+    std::printf("quality: %zu flipped triangles, overlap residual median %.3g p95 %.3g max %.3g (quads), seam residual %.2g, "
+                "angle distortion median %.2f deg\n",
+                s.flipped_triangles, s.overlap_residual_median, s.overlap_residual_p95, s.overlap_residual_max,
+                s.seam_residual_max, s.angle_distortion_median_deg);
+}
+
+int run_param(const ParamArgs& a) {
+    if (!a.output.empty()) require_output_folder(a.output);
+    if (!a.stats.empty()) require_output_folder(a.stats);
+    const auto start = std::chrono::steady_clock::now();
+    RangeImageSet set = obtain_range_images(a.in);
+    const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
+    o.param.omega = a.omega;
+    o.param.round_integers = !a.relaxed;
+    if (!a.atlas.field_file.empty()) {
+        // The field file is per atlas triangle: build the atlas first to know the count.
+        const Atlas probe = build_atlas(set, o.atlas);
+        o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
+    }
+    const ParametrizedAtlas r = parametrize_range_images(set, o);
+    if (!a.in.quiet) print_param_summary(r);
+    if (a.verbose)
+        std::printf("seconds: acquisition %.3f, atlas %.3f, field %.3f, param %.3f (setup %.3f, reduction %.3f, assembly "
+                    "%.3f, solve %.3f)\n",
+                    seconds_acquire, r.seconds.atlas, r.seconds.field, r.seconds.param, r.param.stats.seconds_setup,
+                    r.param.stats.seconds_reduction, r.param.stats.seconds_assembly, r.param.stats.seconds_solve);
+    if (!a.output.empty()) {
+        assign_sample_uv(r.atlas, r.param, set);
+        write_range_images_exr(set, a.output);
+        if (!a.in.quiet) std::printf("wrote %s (range images with U, V; `rangequad preview` draws them as a checkerboard)\n", a.output.c_str());
+    }
+    if (!a.stats.empty()) {
+        nlohmann::json j = param_stats_json(r, seconds_acquire);
+        j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
+        write_text_file(a.stats, j.dump(2) + "\n");
+        if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
+    }
+    return 0;
+}
+
+int run_mesh(const MeshArgs& a) {
+    if (!is_poly_mesh_output_path(a.output))
+        throw InputError(a.output + ": the output must end in .obj, .ply or .msh");
+    require_output_folder(a.output);
+    if (!a.stats.empty()) require_output_folder(a.stats);
+    const auto start = std::chrono::steady_clock::now();
+    InputArgs in = a.in;
+    // Quads need about 3 pixels each: the default resolution is chosen for the default quad count.
+    if (!in.resolution && (in.input.empty() || !is_range_image_path(in.input))) in.resolution = 128;
+    std::unique_ptr<SceneSource> source;
+    const RangeImageSet set = obtain_range_images(in, &source);
+    const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
+    o.quads.write_uv = a.uv;
+    if (!a.atlas.field_file.empty()) {
+        const Atlas probe = build_atlas(set, o.atlas);
+        o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
+    }
+    const MeshedAtlas r = mesh_range_images(set, source.get(), o);
+    const MeshReport& rep = r.report;
+    const QuadExtractionStats& qs = r.quads.stats;
+    if (!a.in.quiet) {
+        print_param_summary(r.parametrized);
+        std::printf("quads: %zu faces (%zu quads, %zu other), %zu vertices, %zu singular vertices, %zu boundary loops; "
+                    "%.1f%% of corners in [70, 110] deg\n",
+                    rep.faces, qs.quads, rep.faces - qs.quads, rep.vertices, rep.irregular_vertices, rep.boundary_loops,
+                    100.0 * rep.good_corner_fraction);
+        std::printf("check: %s\n", validity_summary(rep).c_str());
+    }
+    if (a.verbose)
+        std::printf("seconds: acquisition %.3f, atlas %.3f, field %.3f, param %.3f, quads %.3f, check %.3f\n", seconds_acquire,
+                    r.parametrized.seconds.atlas, r.parametrized.seconds.field, r.parametrized.seconds.param,
+                    r.parametrized.seconds.quads, r.seconds_check);
+    const bool valid = rep.validity.valid;
+    if (!valid) {
+        size_t shown = 0;
+        for (const auto& pr : rep.problems) {
+            if (shown++ == 10) break;
+            std::fprintf(stderr, "  %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(), pr.position.y(),
+                         pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
+        }
+        for (const auto& pr : r.quads.problems) {
+            if (shown++ >= 20) break;
+            std::fprintf(stderr, "  extraction: %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(),
+                         pr.position.y(), pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
+        }
+    }
+    if (valid || a.keep_invalid) {
+        PolyMeshWriteOptions wo;
+        wo.triangulate = a.triangulate;
+        wo.write_uv = a.uv;
+        if (a.msh22) wo.msh_version = MshVersion::V22;
+        write_poly_mesh(r.quads.mesh, a.output, wo);
+        if (!a.in.quiet) std::printf("wrote %s%s\n", a.output.c_str(), valid ? "" : " (invalid: kept as asked)");
+    } else {
+        std::fprintf(stderr, "rangequad: the mesh is not valid (%s); nothing written (--keep-invalid writes it anyway)\n",
+                     validity_summary(rep).c_str());
+    }
+    if (!a.stats.empty()) {
+        nlohmann::json j = param_stats_json(r.parametrized, seconds_acquire);
+        j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
+        j["quads"] = qs.quads;
+        j["faces"] = rep.faces;
+        j["vertices"] = rep.vertices;
+        j["valid"] = valid;
+        j["validity"] = validity_summary(rep);
+        j["boundary_loops"] = rep.boundary_loops;
+        nlohmann::json valence = nlohmann::json::object();
+        for (const auto& [v, n] : rep.valence_histogram) valence[std::to_string(v)] = n;
+        j["valence_histogram"] = valence;
+        j["singular_vertices"] = rep.irregular_vertices;
+        nlohmann::json genus = nlohmann::json::array();
+        for (const auto& c : rep.components) genus.push_back(c.genus);
+        j["genus"] = genus;
+        j["good_corner_fraction"] = rep.good_corner_fraction;
+        j["self_intersecting_pairs"] = rep.self_intersecting_pairs;
+        j["seconds"]["quads"] = r.parametrized.seconds.quads;
+        j["seconds"]["check"] = r.seconds_check;
+        write_text_file(a.stats, j.dump(2) + "\n");
+        if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
+    }
+    return valid ? 0 : 1;
 }
 
 int run_info(const std::string& input, bool as_json) {
@@ -409,14 +635,34 @@ int main(int argc, char** argv) {
     field->add_option("--stats", fa.stats, "Write statistics and singularities as JSON");
     field->add_option("--preview", fa.preview, "Write a PNG of the field drawn on the range images");
     field->add_flag("-v,--verbose", fa.verbose, "Print timings per stage");
-    field->add_option("--max-view-angle", fa.max_view_angle,
-                      "Keep triangles facing their camera within this angle (degrees, default 60)")
-        ->check(CLI::Range(1.0, 90.0));
-    field->add_option("--epsilon-d", fa.epsilon_d, "Overlap plane distance threshold, in pixel spacings (default 1)")
-        ->check(CLI::Range(0.0, 100.0));
-    field->add_option("--epsilon-n", fa.epsilon_n, "Overlap normal threshold, degrees (default 30)")
-        ->check(CLI::Range(0.0, 180.0));
-    field->add_option("--field-file", fa.field_file, "Use this per-triangle field (lines \"dx dy dz\") instead of solving");
+    add_atlas_options(field, fa.atlas);
+
+    ParamArgs pma;
+    CLI::App* param = app.add_subcommand(
+        "param", "Seamless global parametrization of the range images (mixed-integer Poisson over their overlaps)");
+    add_input_options(param, pma.in);
+    add_atlas_options(param, pma.atlas);
+    add_quad_size_options(param, pma.quad_size, pma.quads);
+    param->add_option("-o,--output", pma.output, "Write the range images with per-sample U, V channels (.exr)");
+    param->add_option("--stats", pma.stats, "Write statistics (unknowns, integer variables, quality) as JSON");
+    param->add_option("--omega", pma.omega, "Weight of the consistency penalty between overlapping images (default 300)")
+        ->check(CLI::PositiveNumber);
+    param->add_flag("--relaxed", pma.relaxed, "Skip the integer rounding (diagnosis: the continuous solution)");
+    param->add_flag("-v,--verbose", pma.verbose, "Print timings per stage");
+
+    MeshArgs ma;
+    CLI::App* mesh = app.add_subcommand(
+        "mesh", "The whole job: a watertight, manifold, pure-quad mesh of the input (.obj, .ply, .msh)");
+    add_input_options(mesh, ma.in);
+    add_atlas_options(mesh, ma.atlas);
+    add_quad_size_options(mesh, ma.quad_size, ma.quads);
+    mesh->add_option("-o,--output", ma.output, "Output mesh: .obj, .ply, or .msh (Gmsh 4.1; --msh22 for 2.2)")->required();
+    mesh->add_option("--stats", ma.stats, "Write statistics (stages, parametrization, quads, validity) as JSON");
+    mesh->add_flag("--triangulate", ma.triangulate, "Split each quad along its shorter diagonal (solvers that take triangles only)");
+    mesh->add_flag("--msh22", ma.msh22, "Write Gmsh MSH 2.2 instead of 4.1 (bempp-cl reads 2.2)");
+    mesh->add_flag("--uv", ma.uv, "Write per-vertex parametric coordinates (OBJ vt, PLY u v)");
+    mesh->add_flag("--keep-invalid", ma.keep_invalid, "Write the mesh even when it fails validation (exit code stays 1)");
+    mesh->add_flag("-v,--verbose", ma.verbose, "Print timings per stage");
 
     std::string info_input;
     bool info_json = false;
@@ -454,6 +700,8 @@ int main(int argc, char** argv) {
     try {
         if (*render) return run_render(ra);
         if (*field) return run_field(fa);
+        if (*param) return run_param(pma);
+        if (*mesh) return run_mesh(ma);
         if (*info) return run_info(info_input, info_json);
         if (*preview) return run_preview(pa);
         if (*check) return run_check(ca);

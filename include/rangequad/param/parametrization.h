@@ -12,6 +12,7 @@
 
 #include "rangequad/atlas/atlas.h"
 #include "rangequad/core/geometry.h"
+#include "rangequad/core/range_image.h"
 #include "rangequad/field/atlas_field.h"
 
 namespace rangequad {
@@ -59,7 +60,7 @@ struct ParamOptions {
     double target_quads = 0.0;
     // Penalty weight omega of the cross-image consistency term, relative to the energy of a unit gradient
     // error over the same area (dimensionless; the result is insensitive to it over a decade).
-    double omega = 100.0;
+    double omega = 300.0;
     // Smallest quad size accepted, in pixel footprints of the images.
     double min_pixels_per_quad = 3.0;
     bool round_integers = true;   // false: the relaxed (continuous) solution, for diagnosis
@@ -99,5 +100,11 @@ struct Parametrization {
 // Throws InputError naming the option for an invalid quad size (too small for the images' resolution:
 // the message says which resolution would do).
 Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& field, const ParamOptions& options = {});
+
+// Per-sample parametric coordinates for the images' files (RangeView::uv): each sample of a parametrized
+// image gets the coordinates of its vertex in one of its active triangles (on a cut, the first in the fan);
+// other samples get NaN. For texturing and previews: the coordinates of one image are continuous except
+// across its cuts, and images differ from each other by their transitions.
+void assign_sample_uv(const Atlas& atlas, const Parametrization& param, RangeImageSet& set);
 
 }  // namespace rangequad

@@ -1,0 +1,53 @@
+#pragma once
+// The pipeline from range images to a parametrization (and, with quad extraction, to a quad mesh): one
+// timed call per stage, so the CLI and scripts run the same thing.
+#include <functional>
+#include <string>
+
+#include "rangequad/atlas/atlas.h"
+#include "rangequad/core/range_image.h"
+#include "rangequad/field/atlas_field.h"
+#include "rangequad/param/parametrization.h"
+#include "rangequad/quad/mesh_check.h"
+#include "rangequad/quad/quad_extraction.h"
+#include "rangequad/scene/scene_source.h"
+
+namespace rangequad {
+
+struct PipelineOptions {
+    AtlasOptions atlas;
+    AtlasFieldOptions field;
+    ParamOptions param;
+    QuadExtractionOptions quads;
+    MeshCheckOptions check;
+    // Called from the calling thread before each stage with its name ("atlas", "field", "param", ...).
+    std::function<void(const std::string&)> progress;
+};
+
+struct StageSeconds {
+    double atlas = 0.0, field = 0.0, param = 0.0, quads = 0.0;
+};
+
+struct ParametrizedAtlas {
+    Atlas atlas;
+    AtlasField field;
+    Parametrization param;
+    StageSeconds seconds;
+};
+
+// Atlas, cross-field and parametrization of `set`. Throws what the stages throw (InputError for bad
+// options or an unusable quad size, SolverError when the solve fails).
+ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const PipelineOptions& options = {});
+
+struct MeshedAtlas {
+    ParametrizedAtlas parametrized;
+    QuadExtraction quads;
+    MeshReport report;    // check_mesh of quads.mesh with options.check
+    double seconds_check = 0.0;
+};
+
+// The whole job: parametrize, extract the quads (snapped onto `surface` when given), validate. The mesh is
+// returned whether or not it is valid; the caller decides what to write.
+MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options = {});
+
+}  // namespace rangequad
