@@ -40,7 +40,11 @@ Term EnergyTerms::gradient_term(uint32_t t, int k) const {
     if (!(twice_area > 0.0)) return term;
     n /= twice_area;
     Vec3 u = field->direction[t].cast<double>();
-    u = (u - u.dot(n) * n).normalized();
+    u -= u.dot(n) * n;
+    // A field direction along the normal (or missing) has no tangent part: any tangent will do for one
+    // triangle, and the edge direction keeps the energy finite.
+    if (!(u.norm() > 1e-6)) u = p[1] - p[0];
+    u.normalize();
     const Vec3 axis = k == 0 ? u : Vec3(n.cross(u));
     // grad f = sum_m f_m (n x e_m) / (2 A), e_m the edge opposite corner m, counter-clockwise.
     for (int m = 0; m < 3; ++m) {

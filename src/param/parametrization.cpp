@@ -95,7 +95,9 @@ ParamGraph build_graph(const Atlas& atlas, const AtlasField& field, double quad_
     const size_t nt = atlas.triangle_count();
     ParamGraph g;
     g.active.assign(nt, 0);
-    for (size_t t = 0; t < nt; ++t) g.active[t] = field.removed.empty() || !field.removed[t];
+    // Degenerate triangles carry no gradient: left out.
+    for (size_t t = 0; t < nt; ++t)
+        g.active[t] = (field.removed.empty() || !field.removed[t]) && atlas.triangle_area[t] > 1e-9f * atlas.triangle_footprint[t] * atlas.triangle_footprint[t];
     auto collect_edges = [&] {
         g.edges.clear();
         g.same_image.clear();
@@ -308,21 +310,25 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     terms.quad_size = H, terms.omega = options.omega;
     double constant = 0.0;
     assemble_energy(terms, problem.A, problem.b, constant);
-    // A translation that no energy term sees (only constraints mention it) would leave the reduced system
-    // singular; a stiffness 1e-9 of the mean diagonal pulls such a one to 0 and moves the others by nothing
-    // measurable.
-    if (layout.translations > 0) {
+    // A variable that no energy term sees (a translation only constraints mention, a corner only degenerate
+    // triangles hold) would leave the reduced system singular; a stiffness 1e-8 of the mean diagonal pulls
+    // such a one to 0 and moves the others by nothing measurable.
+    {
         const double mean_diag = problem.A.diagonal().mean();
-        for (size_t r = 0; r < 2 * layout.translations; ++r) {
-            const Eigen::Index i = Eigen::Index(2 * layout.groups + r);
-            problem.A.coeffRef(i, i) += 1e-9 * mean_diag;
-        }
+        for (Eigen::Index i = 0; i < problem.A.rows(); ++i) problem.A.coeffRef(i, i) += 1e-8 * mean_diag;
     }
     st.constraints = problem.constraints.size();
     st.solver_variables = 2 * nc;
     st.integer_variables = problem.integer_variables.size();
     st.seconds_assembly = seconds_since(t_assembly);
 
+    if (std::getenv("RQ_DEBUG")) {
+        size_t bad = 0, neg = 0;
+        for (Eigen::Index k = 0; k < problem.A.nonZeros(); ++k) bad += !std::isfinite(problem.A.valuePtr()[k]);
+        for (Eigen::Index i = 0; i < problem.A.rows(); ++i) neg += !(problem.A.coeff(i, i) > 0);
+        std::fprintf(stderr, "param debug: %zu non-finite entries, %zu non-positive diagonal, %zu b non-finite\n", bad, neg,
+                     size_t((!problem.b.array().isFinite()).count()));
+    }
     if (std::getenv("RQ_DEBUG"))
         std::fprintf(stderr, "param debug: %zu groups, %zu translations (%zu -> %zu -> %zu), %zu constraint rows, %zu integers, %zu cycle rows, A %ld x %ld nnz %ld\n",
                      layout.groups, layout.translations, reduction.stats.variables_initial, reduction.stats.variables_after_step2,
