@@ -20,17 +20,6 @@
 
 namespace rangequad::param_detail {
 
-namespace {
-
-const Overlap* find_overlap(const Atlas& atlas, uint32_t t, uint32_t other) {
-    const Overlap* begin = atlas.overlaps.data() + atlas.overlap_offset[t];
-    const Overlap* end = atlas.overlaps.data() + atlas.overlap_offset[t + 1];
-    const Overlap* it = std::lower_bound(begin, end, other, [](const Overlap& o, uint32_t x) { return o.other < x; });
-    return it != end && it->other == other ? it : nullptr;
-}
-
-}  // namespace
-
 Term EnergyTerms::gradient_term(uint32_t t, int k) const {
     const auto& c = atlas->triangle_corners[t];
     const Vec3 p[3] = {c[0].cast<double>(), c[1].cast<double>(), c[2].cast<double>()};

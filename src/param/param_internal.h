@@ -1,5 +1,6 @@
 #pragma once
 // Pieces of the parametrization shared by its translation units (not part of the public interface).
+#include <algorithm>
 #include <array>
 #include <complex>
 #include <cstdint>
@@ -23,6 +24,14 @@ inline Complex i_power(int k) {
         case 2: return {-1.0, 0.0};
         default: return {0.0, -1.0};
     }
+}
+
+// Triangle `other`'s entry in t's overlap list (sorted by other), or null.
+inline const Overlap* find_overlap(const Atlas& atlas, uint32_t t, uint32_t other) {
+    const Overlap* begin = atlas.overlaps.data() + atlas.overlap_offset[t];
+    const Overlap* end = atlas.overlaps.data() + atlas.overlap_offset[t + 1];
+    const Overlap* it = std::lower_bound(begin, end, other, [](const Overlap& o, uint32_t x) { return o.other < x; });
+    return it != end && it->other == other ? it : nullptr;
 }
 
 // The graph the parametrization works on: active triangles and the edges of G_ov between them, with the

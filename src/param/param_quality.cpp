@@ -23,13 +23,6 @@ double quantile(std::vector<double>& v, double q) {
     return v[k];
 }
 
-const Overlap* find_overlap(const Atlas& atlas, uint32_t t, uint32_t other) {
-    const Overlap* begin = atlas.overlaps.data() + atlas.overlap_offset[t];
-    const Overlap* end = atlas.overlaps.data() + atlas.overlap_offset[t + 1];
-    const Overlap* it = std::lower_bound(begin, end, other, [](const Overlap& o, uint32_t x) { return o.other < x; });
-    return it != end && it->other == other ? it : nullptr;
-}
-
 }  // namespace
 
 void measure_quality(const Atlas& atlas, const AtlasField& field, const Parametrization& param, ParamStats& stats) {
