@@ -310,12 +310,15 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     terms.quad_size = H, terms.omega = options.omega;
     double constant = 0.0;
     assemble_energy(terms, problem.A, problem.b, constant);
-    // A variable that no energy term sees (a translation only constraints mention, a corner only degenerate
-    // triangles hold) would leave the reduced system singular; a stiffness 1e-8 of the mean diagonal pulls
-    // such a one to 0 and moves the others by nothing measurable.
-    {
+    // A translation that no energy term sees (only constraints mention it) would leave the reduced system
+    // singular; a stiffness 1e-9 of the mean diagonal pulls such a one to 0. Only translations: on the
+    // corners, which sit tens of units from the origin, even 1e-8 moves the solution by 1e-3.
+    if (layout.translations > 0) {
         const double mean_diag = problem.A.diagonal().mean();
-        for (Eigen::Index i = 0; i < problem.A.rows(); ++i) problem.A.coeffRef(i, i) += 1e-8 * mean_diag;
+        for (size_t r = 0; r < 2 * layout.translations; ++r) {
+            const Eigen::Index i = Eigen::Index(2 * layout.groups + r);
+            problem.A.coeffRef(i, i) += 1e-9 * mean_diag;
+        }
     }
     st.constraints = problem.constraints.size();
     st.solver_variables = 2 * nc;
