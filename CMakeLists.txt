@@ -68,6 +68,8 @@ if(RANGEQUAD_BUILD_BENCHMARKS)
   target_link_libraries(rangequad_bench_winding PRIVATE rangequad_lib)
   add_executable(rangequad_bench_translations tools/bench_translation_reduction.cpp)
   target_link_libraries(rangequad_bench_translations PRIVATE rangequad_lib)
+  add_executable(rangequad_bench_atlas tools/bench_atlas_field.cpp)
+  target_link_libraries(rangequad_bench_atlas PRIVATE rangequad_lib)
 endif()
 
 if(RANGEQUAD_BUILD_TESTS)

@@ -54,37 +54,73 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
     g.area.resize(n);
     g.align_direction.assign(n, Vec3::Zero());
     g.align_weight.assign(n, 0.0);
-    for (size_t t = 0; t < n; ++t) {
+    tbb::parallel_for(size_t(0), n, [&](size_t t) {
         g.normal[t] = atlas.triangle_normal[t].cast<double>().normalized();
         g.area[t] = double(atlas.energy_weight.empty() ? atlas.triangle_area[t] : atlas.energy_weight[t]);
-    }
-    // Edges: same-image adjacencies, then overlaps, each unordered pair once (a < b).
-    edges.clear();
-    for (uint32_t t = 0; t < n; ++t) {
-        for (int64_t nb : atlas.edge_neighbors(t))
-            if (nb > int64_t(t)) edges.push_back({t, uint32_t(nb), true, false, 0});
-        for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k)
-            if (atlas.overlaps[k].other > t) edges.push_back({t, atlas.overlaps[k].other, false, false, 0});
-    }
-    std::sort(edges.begin(), edges.end(), [](const FieldEdge& x, const FieldEdge& y) {
-        return x.a != y.a ? x.a < y.a : x.b < y.b;
     });
+    // Edges: same-image adjacencies and overlaps, each unordered pair once (a < b), sorted by (a, b). Built in
+    // order, without a global sort: per node the (at most three) same-image neighbours above it, sorted, are
+    // merged with its overlap list above it (already sorted by `other`); counted first, then filled in
+    // parallel.
+    auto same_image_above = [&](uint32_t t, std::array<uint32_t, 3>& out) {
+        int k = 0;
+        for (int64_t nb : atlas.edge_neighbors(t))
+            if (nb > int64_t(t)) out[size_t(k++)] = uint32_t(nb);
+        std::sort(out.begin(), out.begin() + k);
+        return k;
+    };
+    auto overlaps_above = [&](uint32_t t) {
+        const auto first = atlas.overlaps.begin() + atlas.overlap_offset[t];
+        const auto last = atlas.overlaps.begin() + atlas.overlap_offset[t + 1];
+        return std::upper_bound(first, last, t, [](uint32_t x, const Overlap& o) { return x < o.other; });
+    };
+    std::vector<size_t> first_edge(n + 1, 0);
+    tbb::parallel_for(size_t(0), n, [&](size_t t) {
+        std::array<uint32_t, 3> nb;
+        const int k = same_image_above(uint32_t(t), nb);
+        first_edge[t + 1] = size_t(k) + size_t(atlas.overlaps.begin() + atlas.overlap_offset[t + 1] - overlaps_above(uint32_t(t)));
+    });
+    for (size_t t = 0; t < n; ++t) first_edge[t + 1] += first_edge[t];
+    const size_t m = first_edge[n];
+    edges.resize(m);
+    g.edges.resize(m);
+    g.edge_weight.resize(m);
+    // A_ba / A_b of the pair, from b's list.
     auto ratio = [&](uint32_t a, uint32_t b) {
         const auto first = atlas.overlaps.begin() + atlas.overlap_offset[a];
         const auto last = atlas.overlaps.begin() + atlas.overlap_offset[a + 1];
         auto it = std::lower_bound(first, last, b, [](const Overlap& o, uint32_t x) { return o.other < x; });
         return it != last && it->other == b ? double(it->area_ratio) : 0.0;
     };
-    for (const FieldEdge& e : edges) {
-        g.edges.push_back({e.a, e.b});
-        g.edge_weight.push_back(e.same_image ? 1.0
-                                             : options.overlap_edge_weight *
-                                                   std::max(0.5 * (ratio(e.a, e.b) + ratio(e.b, e.a)), 1e-3));
-    }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t t = range.begin(); t != range.end(); ++t) {
+            const uint32_t a = uint32_t(t);
+            std::array<uint32_t, 3> nb;
+            const int k = same_image_above(a, nb);
+            auto o = overlaps_above(a);
+            const auto o_end = atlas.overlaps.begin() + atlas.overlap_offset[t + 1];
+            size_t out = first_edge[t];
+            int i = 0;
+            while (i < k || o != o_end) {
+                if (o == o_end || (i < k && nb[size_t(i)] < o->other)) {
+                    edges[out] = {a, nb[size_t(i)], true, false, 0};
+                    g.edge_weight[out] = 1.0;
+                    ++i;
+                } else {
+                    edges[out] = {a, o->other, false, false, 0};
+                    g.edge_weight[out] = options.overlap_edge_weight *
+                                         std::max(0.5 * (double(o->area_ratio) + ratio(o->other, a)), 1e-3);
+                    ++o;
+                }
+                g.edges[out] = {a, edges[out].b};
+                ++out;
+            }
+        }
+    });
     // Alignment from the corner samples: a crease anywhere on the triangle fixes the field to it; otherwise
     // the most anisotropic corner's principal direction pulls softly.
     if (!features.crease_direction.empty()) {
-        for (uint32_t t = 0; t < n; ++t) {
+        tbb::parallel_for(uint32_t(0), uint32_t(n), [&](uint32_t t) {
             const AtlasImage& img = atlas.images[atlas.triangle_image[t]];
             const auto s = corner_samples(atlas, set, t);
             const size_t v = size_t(img.view);
@@ -105,7 +141,7 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
                 if (d.norm() > 0.3) {
                     g.align_direction[t] = d.normalized();
                     g.align_weight[t] = FieldGraph::hard;
-                    continue;
+                    return;
                 }
             }
             if (options.curvature_alignment > 0.0 && mean_aniso > 0.0 && principal.squaredNorm() > 0.0) {
@@ -115,27 +151,77 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
                     g.align_weight[t] = options.curvature_alignment * mean_aniso;
                 }
             }
-        }
+        });
     }
     return g;
 }
 
 // Kruskal over the edges not touching removed triangles: same-image edges first (so that the tree restricted
-// to each connected part of each image is a spanning tree of it), then overlaps by decreasing weight.
+// to each connected part of each image is a spanning tree of it), then overlaps by decreasing weight, ties by
+// edge index.
+//
+// The overlap phase does not sort all overlap edges. After the same-image phase the components are fixed,
+// and of the overlap edges joining the same two components only the first in Kruskal's order (largest
+// weight, then smallest index) can enter the tree: when a later one comes up, the first has already joined
+// its two components. So one pass keeps the first edge per pair of components, and Kruskal runs on those
+// (a few thousand instead of millions). Same tree as the full sort.
 void mark_spanning_tree(std::vector<FieldEdge>& edges, const std::vector<double>& weight,
                         const std::vector<uint8_t>& removed, size_t node_count, size_t& components) {
-    std::vector<uint32_t> order(edges.size());
-    std::iota(order.begin(), order.end(), uint32_t(0));
-    std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
-        if (edges[x].same_image != edges[y].same_image) return edges[x].same_image;
-        return weight[x] > weight[y];
-    });
     UnionFind uf(node_count);
     size_t merges = 0;
+    for (FieldEdge& e : edges) {
+        e.tree = false;
+        if (!e.same_image || removed[e.a] || removed[e.b]) continue;
+        if (uf.unite(e.a, e.b)) e.tree = true, ++merges;
+    }
+    std::vector<uint32_t> root(node_count);
+    for (uint32_t t = 0; t < node_count; ++t) root[t] = uf.find(t);
+
+    // The first overlap edge in Kruskal's order per pair of components, per block of edges, then merged:
+    // "first" is a strict total order, so the result does not depend on the blocks.
+    struct Best {
+        uint64_t key;
+        uint32_t edge;
+    };
+    auto before = [&](uint32_t x, uint32_t y) { return weight[x] > weight[y] || (weight[x] == weight[y] && x < y); };
+    constexpr size_t block = 1 << 16;
+    const size_t blocks = (edges.size() + block - 1) / block;
+    std::vector<std::vector<Best>> found(blocks);
+    tbb::parallel_for(size_t(0), blocks, [&](size_t bi) {
+        std::vector<Best>& out = found[bi];
+        for (size_t i = bi * block, end = std::min(edges.size(), i + block); i < end; ++i) {
+            const FieldEdge& e = edges[i];
+            if (e.same_image || removed[e.a] || removed[e.b]) continue;
+            uint32_t ra = root[e.a], rb = root[e.b];
+            if (ra == rb) continue;
+            if (ra > rb) std::swap(ra, rb);
+            const uint64_t key = (uint64_t(ra) << 32) | rb;
+            // Edges are sorted by (a, b), so runs of one pair of components are common: check the last first.
+            if (!out.empty() && out.back().key == key) {
+                if (before(uint32_t(i), out.back().edge)) out.back().edge = uint32_t(i);
+                continue;
+            }
+            out.push_back({key, uint32_t(i)});
+        }
+        std::sort(out.begin(), out.end(), [&](const Best& x, const Best& y) {
+            return x.key != y.key ? x.key < y.key : before(x.edge, y.edge);
+        });
+        out.erase(std::unique(out.begin(), out.end(), [](const Best& x, const Best& y) { return x.key == y.key; }),
+                  out.end());
+    });
+    std::vector<uint32_t> order;
+    {
+        std::vector<Best> all;
+        for (const auto& f : found) all.insert(all.end(), f.begin(), f.end());
+        std::sort(all.begin(), all.end(), [&](const Best& x, const Best& y) {
+            return x.key != y.key ? x.key < y.key : before(x.edge, y.edge);
+        });
+        for (size_t k = 0; k < all.size(); ++k)
+            if (k == 0 || all[k].key != all[k - 1].key) order.push_back(all[k].edge);
+    }
+    std::sort(order.begin(), order.end(), before);
     for (uint32_t i : order) {
         FieldEdge& e = edges[i];
-        e.tree = false;
-        if (removed[e.a] || removed[e.b]) continue;
         if (uf.unite(e.a, e.b)) e.tree = true, ++merges;
     }
     size_t alive = 0;
@@ -148,22 +234,33 @@ void mark_spanning_tree(std::vector<FieldEdge>& edges, const std::vector<double>
 void relabel_and_match(const std::vector<Vec3>& normal, std::vector<Vec3>& u, std::vector<FieldEdge>& edges,
                        const std::vector<uint8_t>& removed) {
     const size_t n = normal.size();
-    std::vector<std::vector<uint32_t>> tree_adj(n);
+    // Tree adjacency in compressed rows, each row in edge order (b of a's edges, a of b's edges interleaved
+    // as the edges come), which fixes the breadth-first order.
+    std::vector<uint32_t> offset(n + 1, 0);
     for (const FieldEdge& e : edges)
-        if (e.tree) tree_adj[e.a].push_back(e.b), tree_adj[e.b].push_back(e.a);
+        if (e.tree) ++offset[e.a + 1], ++offset[e.b + 1];
+    for (size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
+    std::vector<uint32_t> adjacent(offset[n]);
+    {
+        std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+        for (const FieldEdge& e : edges)
+            if (e.tree) adjacent[fill[e.a]++] = e.b, adjacent[fill[e.b]++] = e.a;
+    }
     std::vector<uint8_t> seen(n, 0);
     std::vector<uint32_t> queue;
+    queue.reserve(n);
     for (uint32_t root = 0; root < n; ++root) {
         if (seen[root] || removed[root]) continue;
         seen[root] = 1;
         queue.assign(1, root);
         for (size_t qi = 0; qi < queue.size(); ++qi) {
             const uint32_t p = queue[qi];
-            for (uint32_t c : tree_adj[p]) {
+            for (uint32_t k = offset[p]; k < offset[p + 1]; ++k) {
+                const uint32_t c = adjacent[k];
                 if (seen[c]) continue;
                 seen[c] = 1;
-                const int k = cross_matching(normal[p], u[p], normal[c], u[c]);
-                u[c] = quarter_turn(normal[c], u[c], 4 - k);
+                const int m = cross_matching(normal[p], u[p], normal[c], u[c]);
+                u[c] = quarter_turn(normal[c], u[c], 4 - m);
                 queue.push_back(c);
             }
         }
@@ -358,6 +455,8 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
 
     t0 = std::chrono::steady_clock::now();
     FieldGraph graph = make_field_graph(atlas, set, features, options, out.edges);
+    out.seconds_graph = seconds_since(t0);
+    const auto t_solver = std::chrono::steady_clock::now();
     std::vector<Vec3> u(n);
     if (!options.given_directions.empty()) {
         if (options.given_directions.size() != n)
@@ -374,16 +473,20 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
         u = std::move(solved.direction);
         out.hard_constraints = solved.hard_constraints;
     }
+    out.seconds_solver = seconds_since(t_solver);
     out.seconds_solve = seconds_since(t0);
 
     t0 = std::chrono::steady_clock::now();
     out.removed.assign(n, 0);
     mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);
     relabel_and_match(graph.normal, u, out.edges, out.removed);
+    out.seconds_tree = seconds_since(t0);
+    auto t_step = std::chrono::steady_clock::now();
     // Break the 3-cycles that violate the rotation cycle condition, removing greedily the triangle that
     // takes part in most of them.
     const auto bad = violated_cycles(out.edges, n, out.removed);
     out.violated_cycles = bad.size();
+    out.seconds_cycles = seconds_since(t_step);
     if (!bad.empty()) {
         std::vector<uint32_t> count(n, 0);
         for (const auto& c : bad)
@@ -398,12 +501,16 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
         }
         // The tree and labels change with the graph; the cycle conditions do not (they are invariant under
         // relabelling), so one more pass settles it.
+        t_step = std::chrono::steady_clock::now();
         mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);
         relabel_and_match(graph.normal, u, out.edges, out.removed);
+        out.seconds_tree += seconds_since(t_step);
     }
+    t_step = std::chrono::steady_clock::now();
     out.image_singularities = find_image_singularities(atlas, graph.normal, u);
     out.singularities = merge_singularities(atlas, out.image_singularities);
     for (const auto& s : out.singularities) out.singularity_index_sum_quarters += s.index_quarters;
+    out.seconds_singularities = seconds_since(t_step);
     out.direction.resize(n);
     for (size_t t = 0; t < n; ++t) out.direction[t] = u[t].cast<float>();
     out.seconds_topology = seconds_since(t0);

@@ -65,6 +65,10 @@ struct AtlasField {
     int singularity_index_sum_quarters = 0;  // Poincare-Hopf: 4 * (2 - 2 g) on a closed surface of genus g
     int hard_constraints = 0;
     double seconds_features = 0.0, seconds_solve = 0.0, seconds_topology = 0.0;
+    // Finer split of the above, for the benchmark: solve = graph + solver; topology = tree (spanning trees
+    // and relabelling, both passes) + cycles + singularities.
+    double seconds_graph = 0.0, seconds_solver = 0.0, seconds_tree = 0.0, seconds_cycles = 0.0,
+           seconds_singularities = 0.0;
 };
 
 // Throws InputError for malformed given_directions (wrong count, zero vectors).
