@@ -33,30 +33,35 @@ void compute_energy_weights(const AtlasOptions& options, const BuildContext& ctx
     const size_t nt = atlas.triangle_count();
     atlas.energy_weight.assign(nt, 0.0f);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 2048), [&](const tbb::blocked_range<size_t>& range) {
-        std::vector<std::array<Vec2, 3>> partners;  // projected into T's image, counter-clockwise
         std::vector<Vec2> samples(pattern.size());
+        std::vector<int> covering(pattern.size());
         for (size_t t = range.begin(); t != range.end(); ++t) {
             const auto px = triangle_pixels(atlas.triangle_ref(uint32_t(t)));
             for (size_t s = 0; s < pattern.size(); ++s)
                 samples[s] = px[0] + pattern[s][0] * (px[1] - px[0]) + pattern[s][1] * (px[2] - px[0]);
+            std::fill(covering.begin(), covering.end(), 1);
             const ImageProjector& proj = ctx.projector[atlas.triangle_image[t]];
-            partners.clear();
             for (uint32_t e = atlas.overlap_offset[t]; e < atlas.overlap_offset[t + 1]; ++e) {
                 const uint32_t o = atlas.overlaps[e].other;
-                std::array<Vec2, 3> q;
+                std::array<Vec2, 3> q;  // projected into T's image, counter-clockwise
                 bool ok = true;
                 for (int c = 0; c < 3 && ok; ++c) ok = proj.to_pixel(atlas.triangle_corners[o][size_t(c)], q[size_t(c)]);
                 if (!ok) continue;
                 if (cross2(q[0], q[1], q[2]) < 0) std::swap(q[1], q[2]);
-                partners.push_back(q);
+                // Only the samples in the partner's box (grown by far more than the rounding of the side
+                // tests) can pass them: the same counts, a third of the side tests.
+                const double u0 = std::min({q[0].x(), q[1].x(), q[2].x()}) - 1e-6;
+                const double u1 = std::max({q[0].x(), q[1].x(), q[2].x()}) + 1e-6;
+                const double v0 = std::min({q[0].y(), q[1].y(), q[2].y()}) - 1e-6;
+                const double v1 = std::max({q[0].y(), q[1].y(), q[2].y()}) + 1e-6;
+                for (size_t k = 0; k < samples.size(); ++k) {
+                    const Vec2& s = samples[k];
+                    if (s.x() < u0 || s.x() > u1 || s.y() < v0 || s.y() > v1) continue;
+                    covering[k] += cross2(q[0], q[1], s) >= 0 && cross2(q[1], q[2], s) >= 0 && cross2(q[2], q[0], s) >= 0;
+                }
             }
             double sum = 0.0;
-            for (const Vec2& s : samples) {
-                int n = 1;
-                for (const auto& q : partners)
-                    n += cross2(q[0], q[1], s) >= 0 && cross2(q[1], q[2], s) >= 0 && cross2(q[2], q[0], s) >= 0;
-                sum += 1.0 / n;
-            }
+            for (int n : covering) sum += 1.0 / n;
             atlas.energy_weight[t] = float(atlas.triangle_area[t] * sum / double(samples.size()));
         }
     });
