@@ -449,8 +449,21 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
     AtlasField out;
     auto t0 = std::chrono::steady_clock::now();
     SurfaceFeatures features;
-    if (options.given_directions.empty() && (options.crease_constraints || options.curvature_alignment > 0.0))
-        features = estimate_surface_features(set, options.features);
+    if (options.given_directions.empty() && (options.crease_constraints || options.curvature_alignment > 0.0)) {
+        // Only the corner samples of the atlas's triangles are read (make_field_graph): with 26 views the
+        // exit layers and the grazing samples, dropped by the atlas, are most of the samples.
+        std::vector<std::vector<uint8_t>> used(set.views.size());
+        tbb::parallel_for(size_t(0), set.views.size(), [&](size_t v) {
+            used[v].assign(set.views[v].sample_count(), 0);
+            for (const AtlasImage& img : atlas.images) {
+                if (size_t(img.view) != v) continue;
+                for (uint32_t t = img.first_triangle; t < img.first_triangle + img.triangle_count; ++t)
+                    for (int64_t s : corner_samples(atlas, set, t))
+                        if (s >= 0) used[v][size_t(s)] = 1;
+            }
+        });
+        features = estimate_surface_features(set, options.features, &used);
+    }
     out.seconds_features = seconds_since(t0);
 
     t0 = std::chrono::steady_clock::now();

@@ -97,7 +97,8 @@ struct Neighbour {
 
 }  // namespace
 
-SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const SurfaceFeatureOptions& options) {
+SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const SurfaceFeatureOptions& options,
+                                          const std::vector<std::vector<uint8_t>>* only) {
     auto bad = [](const std::string& what) { throw InputError("estimate_surface_features: " + what); };
     if (options.radius < 1 || options.radius > 16) bad("radius must be between 1 and 16 pixels, got " + std::to_string(options.radius));
     if (!(options.crease_angle_deg > 0.0 && options.crease_angle_deg < 180.0))
@@ -127,6 +128,9 @@ SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const Surfac
         out.anisotropy[vi].assign(count, 0.0f);
         out.crease_direction[vi].assign(count, Vec3f::Zero());
         if (count == 0) continue;
+        if (only && (vi >= only->size() || (*only)[vi].size() != count))
+            bad("the sample mask of view " + std::to_string(vi) + " does not match its sample count");
+        if (only && std::none_of((*only)[vi].begin(), (*only)[vi].end(), [](uint8_t m) { return m != 0; })) continue;
         ViewGeometry g = view_geometry(view);
         if (view.has_normals()) {
             g.normal.resize(count);
@@ -141,6 +145,7 @@ SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const Surfac
             for (int u = 0; u < view.width(); ++u) {
                 const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
                 for (uint32_t s = view.sample_offset[p]; s < view.sample_offset[p + 1]; ++s) {
+                    if (only && !(*only)[vi][s]) continue;
                     const Vec3& n_i = g.normal[s];
                     if (n_i.squaredNorm() == 0.0) continue;
                     nb.clear();

@@ -3,6 +3,7 @@
 // "salient features can be identified by estimating principal curvature directions on the point cloud"):
 // principal curvature directions where the curvature is clearly anisotropic, and sharp creases (CSG edges,
 // box corners), which the cross-field must follow as hard constraints.
+#include <cstdint>
 #include <vector>
 
 #include "rangequad/core/geometry.h"
@@ -42,6 +43,10 @@ struct SurfaceFeatures {
 // grid first: cross product of central differences, facing the camera on even layers and away from it on odd
 // ones, which is "out of the solid" where hits alternate entering and leaving). Deterministic; TBB-parallel
 // over views and rows. Throws InputError for invalid options (naming the option).
-SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const SurfaceFeatureOptions& options = {});
+// `only` (optional, per view per sample, as RangeView::depth): estimate at the samples marked non-zero only;
+// the others get zeros. A sample's features depend on its neighbours' positions and normals alone, so the
+// marked samples get exactly what the full estimate gives them.
+SurfaceFeatures estimate_surface_features(const RangeImageSet& set, const SurfaceFeatureOptions& options = {},
+                                          const std::vector<std::vector<uint8_t>>* only = nullptr);
 
 }  // namespace rangequad
