@@ -446,8 +446,8 @@ TEST(AtlasClosure, AddsPairsWhoseOverlapsIntersectInACommonPartner) {
 }
 
 // The closure's first pass against a plain reference: every pair of partners of every T0, membership by a
-// linear scan, areas by the test's own clipper. The library merges sorted lists, computes the polygons
-// lazily and culls by boxes; it must find exactly these pairs (and reject exactly these candidates).
+// linear scan, areas by the test's own clipper. The library only looks for witnesses T0 of the pairs the
+// overlap search collected (positive overlap both ways, thresholds failed); it must find exactly these pairs.
 TEST(AtlasClosure, FirstPassFindsTheSamePairsAsAPlainReference) {
     const RangeImageSet set = render(make_sphere(1.0), 32);
     AtlasOptions o;
@@ -485,7 +485,67 @@ TEST(AtlasClosure, FirstPassFindsTheSamePairsAsAPlainReference) {
     ASSERT_GT(expected.size(), 0u);
     EXPECT_EQ(found, expected);
     EXPECT_EQ(closed.stats.closure_pairs, expected.size());
-    EXPECT_EQ(closed.stats.closure_rejected_zero_area, expected_rejected);
+    // The reference also meets candidates whose own overlap has zero area; the library's first pass only
+    // considers pairs that overlap with positive area in both images (collected by the overlap search), so
+    // it never measures those for nothing.
+    EXPECT_GT(expected_rejected, 0u);
+    EXPECT_EQ(closed.stats.closure_rejected_zero_area, 0u);
+}
+
+// All passes against the plain reference iterated: each pass examines every pair of partners of every T0
+// in the relation as it stands at the start of the pass, and adds the pairs that overlap in their own
+// images. The library's first pass works from the overlap search's candidates, the later ones from the T0
+// whose lists grew; the relation after three passes must be the reference's.
+TEST(AtlasClosure, EveryPassAddsThePairsOfThePlainReference) {
+    const RangeImageSet set = render(make_sphere(1.0), 32);
+    AtlasOptions o;
+    o.epsilon_d = 0.02;
+    o.closure_passes = 0;
+    const Atlas open = build_atlas(set, o);
+    o.closure_passes = 3;
+    const Atlas closed = build_atlas(set, o);
+    const uint32_t n = uint32_t(open.triangle_count());
+    std::vector<std::set<uint32_t>> rel(n);
+    for (uint32_t t = 0; t < n; ++t)
+        for (uint32_t k = open.overlap_offset[t]; k < open.overlap_offset[t + 1]; ++k) rel[t].insert(open.overlaps[k].other);
+    auto own_overlap = [&](uint32_t t, uint32_t t2) {
+        const auto pt = pixel_triangle(open, t), pt2 = pixel_triangle(open, t2);
+        return intersection_area({pt[0], pt[1], pt[2]}, {projected_triangle(open, open.triangle_image[t], t2)}) > kPositiveAreaPx &&
+               intersection_area({pt2[0], pt2[1], pt2[2]}, {projected_triangle(open, open.triangle_image[t2], t)}) > kPositiveAreaPx;
+    };
+    std::set<std::pair<uint32_t, uint32_t>> added, rejected;
+    std::vector<size_t> added_per_pass;
+    for (int pass = 0; pass < 3; ++pass) {
+        std::set<std::pair<uint32_t, uint32_t>> now;
+        for (uint32_t t0 = 0; t0 < n; ++t0) {
+            const uint32_t i0 = open.triangle_image[t0];
+            const auto p0 = pixel_triangle(open, t0);
+            const std::vector<uint32_t> partners(rel[t0].begin(), rel[t0].end());
+            for (size_t i = 0; i < partners.size(); ++i)
+                for (size_t j = i + 1; j < partners.size(); ++j) {
+                    const uint32_t t = partners[i], t2 = partners[j];
+                    if (open.triangle_image[t] == open.triangle_image[t2] || rel[t].count(t2) || now.count({t, t2}) ||
+                        rejected.count({t, t2}))
+                        continue;
+                    if (!(intersection_area({p0[0], p0[1], p0[2]},
+                                            {projected_triangle(open, i0, t), projected_triangle(open, i0, t2)}) > kPositiveAreaPx))
+                        continue;
+                    if (own_overlap(t, t2)) now.insert({t, t2});
+                    else rejected.insert({t, t2});
+                }
+        }
+        added_per_pass.push_back(now.size());
+        for (const auto& [t, t2] : now) rel[t].insert(t2), rel[t2].insert(t), added.insert({t, t2});
+        if (now.empty()) break;
+    }
+    ASSERT_GE(added_per_pass.size(), 2u);
+    EXPECT_GT(added_per_pass[1], 0u);  // the later passes have work to do on this scene
+    std::set<std::pair<uint32_t, uint32_t>> found;
+    for (uint32_t t = 0; t < n; ++t)
+        for (uint32_t k = closed.overlap_offset[t]; k < closed.overlap_offset[t + 1]; ++k)
+            if (closed.overlaps[k].from_closure && t < closed.overlaps[k].other) found.insert({t, closed.overlaps[k].other});
+    EXPECT_EQ(found, added);
+    EXPECT_EQ(closed.stats.closure_pairs, added.size());
 }
 
 TEST(AtlasDeterminism, SameArraysWithOneAndTwoThreads) {

@@ -4,21 +4,28 @@
 // leave the results unchanged bit for bit.
 // Usage: rangequad_bench_atlas INPUT|default [--resolution R] [--views N] [--threads T] [--max-view-angle DEG]
 //        [--closure-passes K]
+// Diagnostics (environment): RQ_ANALYSE=1 prints the triangles' view angles, images per point and what a
+// best-view selection would keep; RQ_COMPONENTS=1 lists the components of G_ov and the singularities.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <tbb/global_control.h>
 
 #include "rangequad/acquire/acquire.h"
 #include "rangequad/atlas/atlas.h"
+#include "rangequad/core/union_find.h"
 #include "rangequad/field/atlas_field.h"
 #include "rangequad/scene/load_scene.h"
 
@@ -105,6 +112,40 @@ int main(int argc, char** argv) {
     const double atlas_peak = peak_rss_mb() - base;
     const double atlas_kept = rss_mb() - base;
 
+    if (std::getenv("RQ_ANALYSE")) {  // ANALYSE
+        const size_t nt = atlas.triangle_count();
+        std::vector<double> angle(nt);
+        for (size_t t = 0; t < nt; ++t) {
+            const Vec3 f = atlas.images[atlas.triangle_image[t]].camera.forward().normalized();
+            angle[t] = std::acos(std::clamp(-f.dot(atlas.triangle_normal[t].cast<double>()), -1.0, 1.0)) * 180 / M_PI;
+        }
+        std::vector<size_t> hist(10, 0);
+        double images_sum = 0;
+        for (size_t t = 0; t < nt; ++t) {
+            hist[std::min<size_t>(9, size_t(angle[t] / 10))]++;
+            std::vector<uint32_t> imgs;
+            for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) imgs.push_back(atlas.triangle_image[atlas.overlaps[k].other]);
+            std::sort(imgs.begin(), imgs.end());
+            images_sum += 1 + double(std::unique(imgs.begin(), imgs.end()) - imgs.begin());
+        }
+        std::printf("angle histogram (10 deg bins):");
+        for (size_t h : hist) std::printf(" %zu", h);
+        std::printf("\nmean images per triangle %.2f, mean partners %.2f\n", images_sum / nt, double(atlas.overlaps.size()) / nt);
+        for (double delta : {5.0, 10.0, 15.0, 20.0, 25.0, 30.0}) {
+            std::vector<uint8_t> keep(nt);
+            size_t kept = 0;
+            for (size_t t = 0; t < nt; ++t) {
+                double best = angle[t];
+                for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) best = std::min(best, angle[atlas.overlaps[k].other]);
+                keep[t] = angle[t] <= best + delta;
+                kept += keep[t];
+            }
+            size_t pairs = 0;
+            for (size_t t = 0; t < nt; ++t)
+                for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) pairs += keep[t] && keep[atlas.overlaps[k].other];
+            std::printf("delta %.0f: kept %zu (%.1f%%), pairs %zu (%.1f%%)\n", delta, kept, 100.0 * kept / nt, pairs / 2, 100.0 * pairs / atlas.overlaps.size());
+        }
+    }
     reset_peak();
     base = rss_mb();
     w0 = std::chrono::steady_clock::now();
@@ -118,6 +159,8 @@ int main(int argc, char** argv) {
     std::printf("atlas: %zu images, %zu triangles, %zu candidates, %zu overlap pairs (%zu closure, %zu rejected, %d passes)\n",
                 atlas.images.size(), atlas.triangle_count(), st.candidate_pairs, st.overlap_pairs, st.closure_pairs,
                 st.closure_rejected_zero_area, st.closure_passes_run);
+    std::printf("dropped: grazing %zu stretched %zu back-facing %zu\n", st.dropped_grazing, st.dropped_stretched,
+                st.dropped_back_facing);
     std::printf("atlas seconds: triangulation %.3f overlaps %.3f closure %.3f weights %.3f | wall %.3f cpu %.3f | "
                 "peak +%.0f MB, kept +%.0f MB\n",
                 st.seconds_triangulation, st.seconds_overlaps, st.seconds_closure, st.seconds_weights, atlas_wall, atlas_cpu,
@@ -134,6 +177,35 @@ int main(int argc, char** argv) {
     for (const auto& s : field.singularities) (s.index_quarters == 1 ? plus : s.index_quarters == -1 ? minus : other)++;
     std::printf("singularities: +1/4 %d, -1/4 %d, other %d\n", plus, minus, other);
 
+    if (std::getenv("RQ_COMPONENTS")) {  // ANALYSE
+        UnionFind uf(atlas.triangle_count());
+        for (const auto& e : field.edges)
+            if (!field.removed[e.a] && !field.removed[e.b]) uf.unite(e.a, e.b);
+        std::map<uint32_t, std::pair<size_t, Box3>> comp;
+        for (uint32_t t = 0; t < atlas.triangle_count(); ++t) {
+            if (field.removed[t]) continue;
+            auto& c = comp[uf.find(t)];
+            ++c.first;
+            for (const auto& x : atlas.triangle_corners[t]) c.second.extend(x.cast<double>());
+        }
+        std::map<uint32_t, std::map<uint32_t, size_t>> comp_images;
+        for (uint32_t t = 0; t < atlas.triangle_count(); ++t)
+            if (!field.removed[t]) ++comp_images[uf.find(t)][atlas.triangle_image[t]];
+        for (const auto& [root, m] : comp_images) {
+            if (comp[root].first < 100) continue;
+            std::printf("component %u images:", root);
+            for (const auto& [img, k] : m) {
+                const Vec3 f = atlas.images[img].camera.forward();
+                std::printf(" %u(v%d l%d dir %.2f %.2f %.2f: %zu)", img, atlas.images[img].view, atlas.images[img].layer, f.x(), f.y(), f.z(), k);
+            }
+            std::printf("\n");
+        }
+        for (const auto& [root, c] : comp)
+            std::printf("component %u: %zu triangles, box (%.2f %.2f %.2f)-(%.2f %.2f %.2f)\n", root, c.first, c.second.min().x(),
+                        c.second.min().y(), c.second.min().z(), c.second.max().x(), c.second.max().y(), c.second.max().z());
+        for (const auto& s : field.singularities)
+            std::printf("singularity %+d at (%.3f %.3f %.3f), %d images\n", s.index_quarters, s.position.x(), s.position.y(), s.position.z(), s.images);
+    }
     Hash ha, hw, hf;
     for (uint32_t o : atlas.overlap_offset) ha.add(o);
     for (const Overlap& o : atlas.overlaps) {

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <tbb/parallel_for.h>
+
 #include "atlas_internal.h"
 #include "rangequad/core/error.h"
 
@@ -109,10 +111,15 @@ Atlas build_atlas(const RangeImageSet& set, const AtlasOptions& options) {
     atlas_detail::triangulate_images(set, options, atlas, ctx);
     atlas.stats.seconds_triangulation = seconds_since(t0);
     t0 = std::chrono::steady_clock::now();
-    atlas_detail::find_overlaps(options, ctx, atlas);
+    ctx.centroid.resize(atlas.triangle_count());
+    tbb::parallel_for(size_t(0), atlas.triangle_count(), [&](size_t t) {
+        const auto& c = atlas.triangle_corners[t];
+        ctx.centroid[t] = (c[0].cast<double>() + c[1].cast<double>() + c[2].cast<double>()) / 3.0;
+    });
+    auto closure_candidates = atlas_detail::find_overlaps(options, ctx, atlas);
     atlas.stats.seconds_overlaps = seconds_since(t0);
     t0 = std::chrono::steady_clock::now();
-    atlas_detail::close_overlaps(options, ctx, atlas);
+    atlas_detail::close_overlaps(options, ctx, std::move(closure_candidates), atlas);
     atlas.stats.seconds_closure = seconds_since(t0);
     t0 = std::chrono::steady_clock::now();
     atlas_detail::compute_energy_weights(options, ctx, atlas);

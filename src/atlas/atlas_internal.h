@@ -98,6 +98,7 @@ constexpr double kMinOverlapAreaPx = 0.5e-6;
 // Per-build data the steps share beyond the public Atlas arrays.
 struct BuildContext {
     std::vector<ImageProjector> projector;  // per atlas image
+    std::vector<Vec3> centroid;             // per triangle: mean of its corners (in double, from the float corners)
 };
 
 // The figures of T_i's overlap with T_j, measured in T_i's image (Sec. 5, Appendix B). `other_in_self`
@@ -109,8 +110,11 @@ bool measure_overlap(const Atlas& atlas, const BuildContext& ctx, uint32_t self,
 
 // The steps, in pipeline order. Each fills its part of `atlas` (and its stats).
 void triangulate_images(const RangeImageSet& set, const AtlasOptions& options, Atlas& atlas, BuildContext& ctx);
-void find_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas);
-void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas);
+// Returns the closure's candidates (see close_overlaps), sorted, smaller id first.
+std::vector<std::array<uint32_t, 2>> find_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas);
+// Adds the candidates that have a common partner inside which their overlap polygons intersect, pass by pass.
+void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, std::vector<std::array<uint32_t, 2>> candidates,
+                    Atlas& atlas);
 void compute_energy_weights(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas);
 
 // Entries (owner triangle, overlap) merged into the CSR arrays of `atlas`, each list sorted by `other`.

@@ -3,6 +3,16 @@
 // then do not form a Hausdorff space and quadrangulations may be non-manifold. Such pairs are made to
 // overlap, whatever the thresholds say, as long as the overlap of the two measured in their own images has
 // positive area (otherwise there are no figures for the constraints of Appendix B; those are counted).
+//
+// The first pass does not examine every pair of partners of every T0 (~700 per triangle at 26 views, nearly
+// all of which overlap already or lie apart). A pair it adds overlaps with positive area in both its images
+// and is not in the relation, so it failed the thresholds, and through a common partner that passed them its
+// normals are within 2 epsilon_n and its triangles near each other: find_overlaps collects exactly such pairs
+// where it tests the thresholds (a few per thousand of its candidates), and the first pass only looks for a
+// witness T0 for each. Later passes examine the partners of the T0 whose lists grew, as the all-pairs
+// formulation does (a T0 whose list did not grow yields nothing new); there a closure partner can join
+// triangles of any normals. The pairs added, pass by pass, are those of the all-pairs formulation (see the
+// reference in the tests).
 #include <algorithm>
 
 #include <tbb/parallel_for.h>
@@ -14,10 +24,59 @@ namespace atlas_detail {
 
 namespace {
 
-// Candidate pairs (T, T'), T < T', found through one common partner T0.
 struct PolygonBox {
     double u0, u1, v0, v1;
 };
+
+// The overlap polygon of T inside T0, in T0's image (`subject`: T0's pixel triangle, counter-clockwise), and
+// its box; false if T cannot be projected, is degenerate there, or nothing is left of it.
+bool polygon_inside(const Atlas& atlas, const ImageProjector& proj, const Polygon& subject, uint32_t t, Polygon& poly,
+                    PolygonBox& box) {
+    poly.n = 0;
+    std::array<Vec2, 3> px;
+    bool ok = true;
+    for (int c = 0; c < 3 && ok; ++c) ok = proj.to_pixel(atlas.triangle_corners[t][size_t(c)], px[size_t(c)]);
+    Polygon clip;
+    if (ok && ccw_triangle(px, kMinOverlapAreaPx, clip)) clip_convex(subject, clip, poly);
+    box = {1e300, -1e300, 1e300, -1e300};
+    for (int i = 0; i < poly.n; ++i) {
+        box.u0 = std::min(box.u0, poly.p[size_t(i)].x());
+        box.u1 = std::max(box.u1, poly.p[size_t(i)].x());
+        box.v0 = std::min(box.v0, poly.p[size_t(i)].y());
+        box.v1 = std::max(box.v1, poly.p[size_t(i)].y());
+    }
+    return poly.n >= 3;
+}
+
+// Whether the overlap polygons of T and T' (T < T', in that order) inside T0 intersect with positive area.
+bool polygons_meet(const Polygon& poly, const PolygonBox& box, const Polygon& poly2, const PolygonBox& box2) {
+    if (box.u1 <= box2.u0 || box2.u1 <= box.u0 || box.v1 <= box2.v0 || box2.v1 <= box.v0) return false;
+    Polygon common;
+    clip_convex(poly, poly2, common);
+    return common.n >= 3 && polygon_area(common) > kMinOverlapAreaPx;
+}
+
+// Whether T and T' (t < t2) have a common partner T0 inside which their overlap polygons intersect.
+bool has_witness(const Atlas& atlas, const BuildContext& ctx, uint32_t t, uint32_t t2) {
+    const Overlap* p = atlas.overlaps.data() + atlas.overlap_offset[t];
+    const Overlap* const p_end = atlas.overlaps.data() + atlas.overlap_offset[t + 1];
+    const Overlap* q = atlas.overlaps.data() + atlas.overlap_offset[t2];
+    const Overlap* const q_end = atlas.overlaps.data() + atlas.overlap_offset[t2 + 1];
+    Polygon subject, poly, poly2;
+    PolygonBox box, box2;
+    while (p != p_end && q != q_end) {
+        if (p->other < q->other) { ++p; continue; }
+        if (q->other < p->other) { ++q; continue; }
+        const uint32_t t0 = p->other;
+        ++p, ++q;
+        const ImageProjector& proj = ctx.projector[atlas.triangle_image[t0]];
+        ccw_triangle(triangle_pixels(atlas.triangle_ref(t0)), 0.0, subject);
+        if (polygon_inside(atlas, proj, subject, t, poly, box) && polygon_inside(atlas, proj, subject, t2, poly2, box2) &&
+            polygons_meet(poly, box, poly2, box2))
+            return true;
+    }
+    return false;
+}
 
 // Per-thread buffers of closure_candidates_of, reused across T0 (no allocation per T0).
 struct ClosureScratch {
@@ -26,16 +85,11 @@ struct ClosureScratch {
     std::vector<uint8_t> state;  // per partner of T0: 0 not yet computed, 1 polygon usable, 2 empty / degenerate
 };
 
-// Candidates through T0: partners T, T' of T0, of different images, not yet overlapping, whose overlap
-// polygons inside T0 intersect with positive area.
-//
-// The pairs are tested in order of cost. Most partners of T0 already overlap each other (a pair is
-// rediscovered from each of its ~30 common partners), so membership comes first, and it is a merge of two
-// sorted lists -- T0's partners after T against T's own list -- rather than a binary search per pair. The
-// overlap polygons inside T0 are then only computed for partners that take part in a non-overlapping pair.
-// The set of candidates is the one of the plain all-pairs loop (see the reference in the tests).
-// `partner` is atlas.overlaps' `other` fields alone (4 bytes an entry instead of 36): the merges stream
-// through the lists of ~37 partners per T0, and this keeps them to a few cache lines each.
+// Candidates through T0 (the later passes): partners T, T' of T0, of different images, not yet overlapping,
+// whose overlap polygons inside T0 intersect with positive area. Membership first (most partners of T0
+// overlap each other), by merging T0's partners after T with T's own list; the polygons inside T0 only for
+// partners that take part in a non-overlapping pair. `partner` is atlas.overlaps' `other` fields alone
+// (4 bytes an entry instead of 36), which keeps the merges to a few cache lines.
 void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, const std::vector<uint32_t>& partner,
                            uint32_t t0, ClosureScratch& s, std::vector<std::array<uint32_t, 2>>& out) {
     const uint32_t begin = atlas.overlap_offset[t0], end = atlas.overlap_offset[t0 + 1];
@@ -48,34 +102,16 @@ void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, const st
     s.polys.resize(n);
     s.boxes.resize(n);
     s.state.assign(n, 0);
-    // The overlap polygon of partner k inside T0, in T0's image, and its box; false if it has no area.
     auto usable = [&](uint32_t k) {
         if (s.state[k] == 0) {
             if (!have_subject) {
                 ccw_triangle(triangle_pixels(atlas.triangle_ref(t0)), 0.0, subject);
                 have_subject = true;
             }
-            Polygon& poly = s.polys[k];
-            poly.n = 0;
-            std::array<Vec2, 3> px;
-            const uint32_t t = list[k];
-            bool ok = true;
-            for (int c = 0; c < 3 && ok; ++c) ok = proj.to_pixel(atlas.triangle_corners[t][size_t(c)], px[size_t(c)]);
-            Polygon clip;
-            if (ok && ccw_triangle(px, kMinOverlapAreaPx, clip)) clip_convex(subject, clip, poly);
-            PolygonBox& b = s.boxes[k];
-            b = {1e300, -1e300, 1e300, -1e300};
-            for (int i = 0; i < poly.n; ++i) {
-                b.u0 = std::min(b.u0, poly.p[size_t(i)].x());
-                b.u1 = std::max(b.u1, poly.p[size_t(i)].x());
-                b.v0 = std::min(b.v0, poly.p[size_t(i)].y());
-                b.v1 = std::max(b.v1, poly.p[size_t(i)].y());
-            }
-            s.state[k] = poly.n >= 3 ? 1 : 2;
+            s.state[k] = polygon_inside(atlas, proj, subject, list[k], s.polys[k], s.boxes[k]) ? 1 : 2;
         }
         return s.state[k] == 1;
     };
-    Polygon common;
     for (uint32_t i = 0; i + 1 < n; ++i) {
         const uint32_t t = list[i];
         const uint32_t image_t = atlas.triangle_image[t];
@@ -88,60 +124,63 @@ void closure_candidates_of(const Atlas& atlas, const BuildContext& ctx, const st
             if (atlas.triangle_image[t2] == image_t) continue;
             if (!usable(i)) break;  // no polygon of T inside T0: no candidate with T through T0
             if (!usable(j)) continue;
-            const PolygonBox &bi = s.boxes[i], &bj = s.boxes[j];
-            if (bi.u1 <= bj.u0 || bj.u1 <= bi.u0 || bi.v1 <= bj.v0 || bj.v1 <= bi.v0) continue;
-            clip_convex(s.polys[i], s.polys[j], common);
-            if (common.n >= 3 && polygon_area(common) > kMinOverlapAreaPx) out.push_back({t, t2});  // t < t2: lists are sorted
+            if (polygons_meet(s.polys[i], s.boxes[i], s.polys[j], s.boxes[j])) out.push_back({t, t2});  // sorted lists
         }
     }
 }
 
+// The later passes' candidates: through the T0 in `visit`, sorted, each once.
+std::vector<std::array<uint32_t, 2>> candidates_through(const Atlas& atlas, const BuildContext& ctx,
+                                                         const std::vector<uint32_t>& visit) {
+    const uint32_t block = 4096;
+    const uint32_t blocks = uint32_t((visit.size() + block - 1) / block);
+    std::vector<std::vector<std::array<uint32_t, 2>>> found(blocks);
+    std::vector<uint32_t> partner(atlas.overlaps.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, partner.size(), 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k != r.end(); ++k) partner[k] = atlas.overlaps[k].other;
+    });
+    tbb::parallel_for(uint32_t(0), blocks, [&](uint32_t bi) {
+        ClosureScratch scratch;
+        for (size_t k = size_t(bi) * block; k < std::min(visit.size(), size_t(bi + 1) * block); ++k)
+            closure_candidates_of(atlas, ctx, partner, visit[k], scratch, found[bi]);
+        std::sort(found[bi].begin(), found[bi].end());
+        found[bi].erase(std::unique(found[bi].begin(), found[bi].end()), found[bi].end());
+    });
+    std::vector<std::array<uint32_t, 2>> candidates;
+    for (auto& f : found) candidates.insert(candidates.end(), f.begin(), f.end());
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    return candidates;
+}
+
 }  // namespace
 
-void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas) {
-    const uint32_t nt = uint32_t(atlas.triangle_count());
-    // Pairs already rejected for zero area: found again by later passes, counted once.
-    std::vector<std::array<uint32_t, 2>> rejected_pairs;
-    // The T0 to visit: all in the first pass; afterwards only those whose lists grew, since a T0 with an
-    // unchanged list can only yield the candidates it yielded before.
-    std::vector<uint32_t> visit(nt);
-    for (uint32_t t = 0; t < nt; ++t) visit[t] = t;
-    const uint32_t block = 4096;
-    for (int pass = 0; pass < options.closure_passes && !visit.empty(); ++pass) {
+void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, std::vector<std::array<uint32_t, 2>> first_pass,
+                    Atlas& atlas) {
+    const size_t block = 1024;
+    std::vector<uint32_t> visit;  // the T0 whose lists grew in the last pass
+    for (int pass = 0; pass < options.closure_passes && atlas.triangle_count() > 0; ++pass) {
         ++atlas.stats.closure_passes_run;
-        // Candidates per block of T0, gathered in block order, then sorted: deterministic.
-        const uint32_t blocks = uint32_t((visit.size() + block - 1) / block);
-        std::vector<std::vector<std::array<uint32_t, 2>>> found(blocks);
-        std::vector<uint32_t> partner(atlas.overlaps.size());
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, partner.size(), 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t k = r.begin(); k != r.end(); ++k) partner[k] = atlas.overlaps[k].other;
-        });
-        tbb::parallel_for(uint32_t(0), blocks, [&](uint32_t bi) {
-            ClosureScratch scratch;
-            for (size_t k = size_t(bi) * block; k < std::min(visit.size(), size_t(bi + 1) * block); ++k)
-                closure_candidates_of(atlas, ctx, partner, visit[k], scratch, found[bi]);
-            // A pair is found through each of its common partners: deduplicate per block already, so the
-            // concatenation below stays small.
-            std::sort(found[bi].begin(), found[bi].end());
-            found[bi].erase(std::unique(found[bi].begin(), found[bi].end()), found[bi].end());
-        });
-        partner = std::vector<uint32_t>();
+        // Candidates against the relation as it was at the start of the pass.
         std::vector<std::array<uint32_t, 2>> candidates;
-        for (auto& f : found) candidates.insert(candidates.end(), f.begin(), f.end());
-        found.clear();
-        std::sort(candidates.begin(), candidates.end());
-        candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-        candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
-                                        [&](const std::array<uint32_t, 2>& c) {
-                                            return std::binary_search(rejected_pairs.begin(), rejected_pairs.end(), c);
-                                        }),
-                         candidates.end());
+        if (pass == 0) {
+            std::vector<uint8_t> witnessed(first_pass.size(), 0);
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, first_pass.size(), block), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t k = r.begin(); k != r.end(); ++k)
+                    witnessed[k] = has_witness(atlas, ctx, first_pass[k][0], first_pass[k][1]) ? 1 : 0;
+            });
+            for (size_t k = 0; k < first_pass.size(); ++k)
+                if (witnessed[k]) candidates.push_back(first_pass[k]);
+            first_pass = {};
+        } else {
+            candidates = candidates_through(atlas, ctx, visit);
+        }
 
         // Figures of each new pair, each side measured in its own image as in find_overlaps.
         std::vector<std::vector<OwnedOverlap>> batches((candidates.size() + block - 1) / block);
         std::vector<uint8_t> rejected(candidates.size(), 0);
         tbb::parallel_for(size_t(0), batches.size(), [&](size_t bi) {
-            for (size_t k = bi * block; k < std::min(candidates.size(), (bi + 1) * size_t(block)); ++k) {
+            for (size_t k = bi * block; k < std::min(candidates.size(), (bi + 1) * block); ++k) {
                 const uint32_t t = candidates[k][0], t2 = candidates[k][1];
                 OwnedOverlap e{t, {}}, e2{t2, {}};
                 if (!measure_overlap(atlas, ctx, t, t2, e.overlap) || !measure_overlap(atlas, ctx, t2, t, e2.overlap)) {
@@ -155,10 +194,7 @@ void close_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas&
         });
         size_t added = 0;
         for (const auto& batch : batches) added += batch.size() / 2;
-        for (size_t k = 0; k < candidates.size(); ++k)
-            if (rejected[k]) rejected_pairs.push_back(candidates[k]);
-        std::sort(rejected_pairs.begin(), rejected_pairs.end());
-        atlas.stats.closure_rejected_zero_area = rejected_pairs.size();
+        for (uint8_t r : rejected) atlas.stats.closure_rejected_zero_area += r;
         if (added == 0) break;
         atlas.stats.closure_pairs += added;
         visit.clear();

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "atlas_internal.h"
@@ -233,13 +234,13 @@ namespace {
 
 // What the image-pair culling needs of an image.
 struct ImageBounds {
-    Box3 box;             // of its triangles' corners, expanded by epsilon_d footprints
+    Box3 box;             // of its triangles' corners
     Vec3 mean_normal;     // unit
     double spread = 0.0;  // largest angle between a triangle normal and mean_normal (the normal cone)
     double max_footprint = 0.0;
 };
 
-ImageBounds image_bounds(const Atlas& atlas, uint32_t image, double epsilon_d) {
+ImageBounds image_bounds(const Atlas& atlas, uint32_t image) {
     const AtlasImage& img = atlas.images[image];
     ImageBounds b;
     Vec3 sum = Vec3::Zero();
@@ -253,46 +254,75 @@ ImageBounds image_bounds(const Atlas& atlas, uint32_t image, double epsilon_d) {
     for (uint32_t t = img.first_triangle; t < img.first_triangle + img.triangle_count; ++t)
         min_cos = std::min(min_cos, b.mean_normal.dot(atlas.triangle_normal[t].cast<double>()));
     b.spread = std::acos(std::clamp(min_cos, -1.0, 1.0));
-    const double pad = epsilon_d * b.max_footprint;
-    b.box.min().array() -= pad;
-    b.box.max().array() += pad;
     return b;
 }
 
-inline Vec3 centroid(const std::array<Vec3f, 3>& c) {
-    return (c[0].cast<double>() + c[1].cast<double>() + c[2].cast<double>()) / 3.0;
+Box3 padded(const Box3& box, double pad) {
+    Box3 out = box;
+    out.min().array() -= pad;
+    out.max().array() += pad;
+    return out;
 }
 
 struct PairResult {
     std::vector<OwnedOverlap> entries;
+    // Pairs (smaller id first) that fail the thresholds yet overlap with positive area in both images: the
+    // only pairs the closure can add (see close_overlaps).
+    std::vector<std::array<uint32_t, 2>> closure_candidates;
     size_t candidates = 0;
+};
+
+// What the search of one image pair looks for. The thresholds' pairs need the images' boxes padded by
+// epsilon_d footprints; the closure's candidates lie within `reach` of each other (two steps through a
+// common partner) and have normals within 2 epsilon_n.
+struct PairSearch {
+    bool thresholds = true;  // the image pair can hold pairs that pass the thresholds
+    bool closure = false;    // look for closure candidates too
+    Box3 box_a, wide_box_a;  // a's box padded by epsilon_d footprints, and by the reach
+    double max_footprint_b = 0.0;
+    double reach = 0.0;      // scene units
+};
+
+// Per-thread buffers of overlaps_of_image_pair, reused across image pairs: sized to an image's vertex grid,
+// they used to be allocated and zeroed per pair, which cost more than the search itself on small pairs.
+// Only the state bytes need resetting; a projected position is read only where its state says it was set.
+struct PairScratch {
+    std::vector<Vec2> vproj, aproj;
+    std::vector<uint8_t> vok, astate;
 };
 
 // All overlapping triangle pairs between images a and b (a != b): triangles of b are projected into a.
 void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const AtlasOptions& options, uint32_t a,
-                            uint32_t b, const Box3& box_a, double max_footprint_b, PairResult& result) {
+                            uint32_t b, const PairSearch& search, PairScratch& scratch, PairResult& result) {
     const AtlasImage& ia = atlas.images[a];
     const AtlasImage& ib = atlas.images[b];
     const ImageProjector& pa = ctx.projector[a];
     const double cos_n = std::cos(options.epsilon_n_deg * M_PI / 180.0);
+    const double cos_2n = std::cos(std::min(2.0 * options.epsilon_n_deg, 180.0) * M_PI / 180.0) - 1e-9;
 
-    Box3 vertex_box = box_a;
-    const double grow = 2.0 * options.max_edge_stretch * std::sqrt(2.0) * max_footprint_b;
-    vertex_box.min().array() -= grow;
-    vertex_box.max().array() += grow;
-    // b's vertices projected into a once (each is shared by up to six triangles).
-    std::vector<Vec2> vproj(ib.vertex_position.size());
-    std::vector<uint8_t> vok(ib.vertex_position.size(), 0);
-    for (size_t k = 0; k < vproj.size(); ++k) {
+    const double grow = 2.0 * options.max_edge_stretch * std::sqrt(2.0) * search.max_footprint_b;
+    const Box3 vertex_box = padded(search.box_a, grow);
+    const Box3 wide_vertex_box = padded(search.wide_box_a, grow);
+    // b's vertices projected into a once (each is shared by up to six triangles). vok: 0 outside the boxes
+    // (or behind a), 1 inside the wide box only, 2 inside the box of the thresholds' search.
+    std::vector<Vec2>& vproj = scratch.vproj;
+    std::vector<uint8_t>& vok = scratch.vok;
+    if (vproj.size() < ib.vertex_position.size()) vproj.resize(ib.vertex_position.size());
+    vok.assign(ib.vertex_position.size(), 0);
+    for (size_t k = 0; k < ib.vertex_position.size(); ++k) {
         const Vec3f& x = ib.vertex_position[k];
-        if (std::isnan(x.x()) || !vertex_box.contains(x.cast<double>())) continue;
-        vok[k] = pa.to_pixel(x, vproj[k]) ? 1 : 0;
+        if (std::isnan(x.x())) continue;
+        const Vec3 xd = x.cast<double>();
+        const uint8_t where = search.thresholds && vertex_box.contains(xd) ? 2 : search.closure && wide_vertex_box.contains(xd) ? 1 : 0;
+        if (where) vok[k] = pa.to_pixel(x, vproj[k]) ? where : 0;
     }
     // a's vertices projected into b, on first use (the second half of each overlap test, T_a's corners in
     // b's image, used to project them per candidate pair: ~37 times per vertex). 0 not yet, 1 ok, 2 behind b.
     const ImageProjector& pb_proj = ctx.projector[b];
-    std::vector<Vec2> aproj(ia.vertex_position.size());
-    std::vector<uint8_t> astate(ia.vertex_position.size(), 0);
+    std::vector<Vec2>& aproj = scratch.aproj;
+    std::vector<uint8_t>& astate = scratch.astate;
+    if (aproj.size() < ia.vertex_position.size()) aproj.resize(ia.vertex_position.size());
+    astate.assign(ia.vertex_position.size(), 0);
     auto a_in_b = [&](uint32_t ta, std::array<Vec2, 3>& out) {
         const auto pa_px = triangle_pixels(atlas.triangle_ref(ta));
         for (int c = 0; c < 3; ++c) {
@@ -310,15 +340,16 @@ void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const A
         const TriangleRef rb = atlas.triangle_ref(tb);
         const auto pb = triangle_pixels(rb);
         std::array<Vec2, 3> in_a;
-        bool ok = true;
-        for (int c = 0; c < 3 && ok; ++c) {
+        uint8_t where = 2;
+        for (int c = 0; c < 3 && where; ++c) {
             const size_t k = ib.vertex_index(int(pb[size_t(c)].x()), int(pb[size_t(c)].y()));
-            ok = vok[k] != 0;
+            where = std::min(where, vok[k]);
             in_a[size_t(c)] = vproj[k];
         }
         // vertex_box is a's padded box grown by the longest edge a kept triangle of b can have, so a triangle
         // with a corner outside it lies wholly outside a's padded box.
-        if (!ok) continue;
+        if (!where) continue;
+        const bool thresholds = where == 2;
         const double umin = std::min({in_a[0].x(), in_a[1].x(), in_a[2].x()});
         const double umax = std::max({in_a[0].x(), in_a[1].x(), in_a[2].x()});
         const double vmin = std::min({in_a[0].y(), in_a[1].y(), in_a[2].y()});
@@ -327,7 +358,7 @@ void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const A
         const int cr0 = std::max(r_lo, int(std::floor(vmin))), cr1 = std::min(r_hi, int(std::ceil(vmax)) - 1);
         if (cu0 > cu1 || cr0 > cr1) continue;
         const Vec3 nb = atlas.triangle_normal[tb].cast<double>();
-        const Vec3 cb = centroid(atlas.triangle_corners[tb]);
+        const Vec3& cb = ctx.centroid[tb];
         const double fb = atlas.triangle_footprint[tb];
         for (int r = cr0; r <= cr1; ++r)
             for (int u = cu0; u <= cu1; ++u)
@@ -335,64 +366,108 @@ void overlaps_of_image_pair(const Atlas& atlas, const BuildContext& ctx, const A
                     const int32_t la = ia.local_triangle(u, r, h);
                     if (la < 0) continue;
                     const uint32_t ta = ia.first_triangle + uint32_t(la);
-                    ++result.candidates;
-                    // (iii) normals.
                     const Vec3 na = atlas.triangle_normal[ta].cast<double>();
-                    if (na.dot(nb) < cos_n) continue;
-                    // (ii) plane distance: each centroid against the other's plane, the larger, in the
-                    // larger footprint (symmetric in a and b).
-                    const Vec3 ca = centroid(atlas.triangle_corners[ta]);
-                    const double dist = std::max(std::abs(na.dot(cb - ca)), std::abs(nb.dot(ca - cb)));
-                    if (!(dist < options.epsilon_d * std::max(double(atlas.triangle_footprint[ta]), fb))) continue;
-                    // (i) positive overlap area, in both images so the relation is symmetric.
-                    OwnedOverlap ea{ta, {}}, eb{tb, {}};
-                    if (!measure_overlap(atlas, ctx, ta, tb, in_a, ea.overlap)) continue;
+                    const Vec3& ca = ctx.centroid[ta];
+                    if (thresholds) {
+                        ++result.candidates;
+                        // (iii) normals.
+                        const bool normals = na.dot(nb) >= cos_n;
+                        // (ii) plane distance: each centroid against the other's plane, the larger, in the
+                        // larger footprint (symmetric in a and b).
+                        const double dist = std::max(std::abs(na.dot(cb - ca)), std::abs(nb.dot(ca - cb)));
+                        if (normals && dist < options.epsilon_d * std::max(double(atlas.triangle_footprint[ta]), fb)) {
+                            // (i) positive overlap area, in both images so the relation is symmetric.
+                            OwnedOverlap ea{ta, {}}, eb{tb, {}};
+                            std::array<Vec2, 3> in_b;
+                            if (measure_overlap(atlas, ctx, ta, tb, in_a, ea.overlap) && a_in_b(ta, in_b) &&
+                                measure_overlap(atlas, ctx, tb, ta, in_b, eb.overlap)) {
+                                result.entries.push_back(ea);
+                                result.entries.push_back(eb);
+                            }
+                            continue;
+                        }
+                    }
+                    // Failed the thresholds: a closure candidate if near enough and overlapping both ways.
+                    if (!search.closure || na.dot(nb) < cos_2n || (ca - cb).squaredNorm() > search.reach * search.reach)
+                        continue;
+                    Overlap scratch_overlap;
                     std::array<Vec2, 3> in_b;
-                    if (!a_in_b(ta, in_b) || !measure_overlap(atlas, ctx, tb, ta, in_b, eb.overlap)) continue;
-                    result.entries.push_back(ea);
-                    result.entries.push_back(eb);
+                    if (measure_overlap(atlas, ctx, ta, tb, in_a, scratch_overlap) && a_in_b(ta, in_b) &&
+                        measure_overlap(atlas, ctx, tb, ta, in_b, scratch_overlap))
+                        result.closure_candidates.push_back({std::min(ta, tb), std::max(ta, tb)});
                 }
     }
 }
 
 }  // namespace
 
-void find_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas) {
+std::vector<std::array<uint32_t, 2>> find_overlaps(const AtlasOptions& options, const BuildContext& ctx, Atlas& atlas) {
     const uint32_t ni = uint32_t(atlas.images.size());
     std::vector<ImageBounds> bounds(ni);
-    tbb::parallel_for(uint32_t(0), ni, [&](uint32_t i) { bounds[i] = image_bounds(atlas, i, options.epsilon_d); });
+    tbb::parallel_for(uint32_t(0), ni, [&](uint32_t i) { bounds[i] = image_bounds(atlas, i); });
+
+    // The closure's candidates: two triangles with a common partner T0 are each within epsilon_d footprints
+    // of T0's plane and overlap it, so their centroids are within two steps of (epsilon_d + a triangle's
+    // diameter) of T0's, in the largest footprint; the reach doubles that for slack.
+    const bool closure = options.closure_passes > 0;
+    double max_footprint = 0.0;
+    for (const ImageBounds& b : bounds) max_footprint = std::max(max_footprint, b.max_footprint);
+    const double reach = 4.0 * (options.epsilon_d + std::sqrt(2.0) * options.max_edge_stretch) * max_footprint;
 
     // Image pairs that can hold an overlap: padded boxes meet, and some normal of one is within epsilon_n of
-    // some normal of the other (normal cones; for orthographic views this is the view-direction test).
+    // some normal of the other (normal cones; for orthographic views this is the view-direction test). For
+    // closure candidates: boxes padded by the reach, normals within 2 epsilon_n.
     const double eps_n = options.epsilon_n_deg * M_PI / 180.0;
-    std::vector<std::array<uint32_t, 2>> pairs;
+    const double eps_2n = std::min(2.0 * options.epsilon_n_deg, 180.0) * M_PI / 180.0;
+    struct ImagePair {
+        uint32_t a, b;
+        bool thresholds;
+    };
+    std::vector<ImagePair> pairs;
     for (uint32_t a = 0; a < ni; ++a)
         for (uint32_t b = a + 1; b < ni; ++b) {
-            if (!bounds[a].box.intersects(bounds[b].box)) continue;
             const double angle = std::acos(std::clamp(bounds[a].mean_normal.dot(bounds[b].mean_normal), -1.0, 1.0));
-            if (angle > bounds[a].spread + bounds[b].spread + eps_n) continue;
-            pairs.push_back({a, b});
+            const double cones = bounds[a].spread + bounds[b].spread;
+            const bool thresholds = padded(bounds[a].box, options.epsilon_d * bounds[a].max_footprint)
+                                        .intersects(padded(bounds[b].box, options.epsilon_d * bounds[b].max_footprint)) &&
+                                    angle <= cones + eps_n;
+            const bool wide = closure && padded(bounds[a].box, reach).intersects(padded(bounds[b].box, reach)) &&
+                              angle <= cones + eps_2n + 1e-9;
+            if (thresholds || wide) pairs.push_back({a, b, thresholds});
         }
 
     std::vector<PairResult> results(pairs.size());
+    tbb::enumerable_thread_specific<PairScratch> scratches;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 1), [&](const tbb::blocked_range<size_t>& range) {
+        PairScratch& scratch = scratches.local();
         for (size_t k = range.begin(); k != range.end(); ++k) {
-            const uint32_t a = pairs[k][0], b = pairs[k][1];
+            uint32_t a = pairs[k].a, b = pairs[k].b;
             // Project the image with fewer triangles into the other: fewer projections, same pairs.
-            if (atlas.images[b].triangle_count <= atlas.images[a].triangle_count)
-                overlaps_of_image_pair(atlas, ctx, options, a, b, bounds[a].box, bounds[b].max_footprint, results[k]);
-            else
-                overlaps_of_image_pair(atlas, ctx, options, b, a, bounds[b].box, bounds[a].max_footprint, results[k]);
+            if (atlas.images[b].triangle_count > atlas.images[a].triangle_count) std::swap(a, b);
+            PairSearch search;
+            search.thresholds = pairs[k].thresholds;
+            search.closure = closure;
+            search.box_a = padded(bounds[a].box, options.epsilon_d * bounds[a].max_footprint);
+            search.wide_box_a = padded(bounds[a].box, reach);
+            search.max_footprint_b = bounds[b].max_footprint;
+            search.reach = reach;
+            overlaps_of_image_pair(atlas, ctx, options, a, b, search, scratch, results[k]);
         }
     });
     std::vector<std::vector<OwnedOverlap>> batches(results.size());
+    std::vector<std::array<uint32_t, 2>> closure_candidates;
     for (size_t k = 0; k < results.size(); ++k) {
         atlas.stats.candidate_pairs += results[k].candidates;
         batches[k] = std::move(results[k].entries);
+        closure_candidates.insert(closure_candidates.end(), results[k].closure_candidates.begin(),
+                                  results[k].closure_candidates.end());
     }
     results.clear();
     merge_overlaps(batches, atlas);
     atlas.stats.overlap_pairs = atlas.overlaps.size() / 2;
+    std::sort(closure_candidates.begin(), closure_candidates.end());
+    closure_candidates.erase(std::unique(closure_candidates.begin(), closure_candidates.end()), closure_candidates.end());
+    return closure_candidates;
 }
 
 }  // namespace atlas_detail

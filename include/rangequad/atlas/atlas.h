@@ -110,7 +110,8 @@ struct AtlasStats {
     // Views without normals keep them.
     size_t dropped_back_facing = 0;
     // Closure candidates (overlap polygons intersecting inside a common partner) not added because the
-    // overlap of the two, measured by projecting one into the other's image, has zero area.
+    // overlap of the two, measured by projecting one into the other's image, has zero area. The first pass
+    // only considers pairs that overlap with positive area both ways, so these come from later passes.
     size_t closure_rejected_zero_area = 0;
     int closure_passes_run = 0;     // closure passes that were run (the last one added nothing, or the limit)
     double seconds_triangulation = 0.0, seconds_overlaps = 0.0, seconds_closure = 0.0, seconds_weights = 0.0;
