@@ -45,12 +45,9 @@ std::array<int64_t, 3> corner_samples(const Atlas& atlas, const RangeImageSet& s
     return s;
 }
 
-// Builds the smoothness graph and the alignment terms. `strongest` gets, per edge, whether it is a
-// same-image edge or, for one of its triangles, the overlap of largest area ratio with the other's image
-// (ties to the smaller id).
+// Builds the smoothness graph and the alignment terms.
 FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const SurfaceFeatures& features,
-                            const AtlasFieldOptions& options, std::vector<FieldEdge>& edges,
-                            std::vector<uint8_t>& strongest) {
+                            const AtlasFieldOptions& options, std::vector<FieldEdge>& edges) {
     const size_t n = atlas.triangle_count();
     FieldGraph g;
     g.normal.resize(n);
@@ -77,19 +74,6 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
         const auto last = atlas.overlaps.begin() + atlas.overlap_offset[t + 1];
         return std::upper_bound(first, last, t, [](uint32_t x, const Overlap& o) { return x < o.other; });
     };
-    // Per overlap entry: the largest of its triangle's overlaps with that image. A list is sorted by `other`,
-    // so the overlaps with one image are a run.
-    std::vector<uint8_t> largest(atlas.overlaps.size(), 0);
-    tbb::parallel_for(size_t(0), n, [&](size_t t) {
-        uint32_t k = atlas.overlap_offset[t];
-        while (k < atlas.overlap_offset[t + 1]) {
-            const uint32_t image = atlas.triangle_image[atlas.overlaps[k].other];
-            uint32_t best = k;
-            for (; k < atlas.overlap_offset[t + 1] && atlas.triangle_image[atlas.overlaps[k].other] == image; ++k)
-                if (atlas.overlaps[k].area_ratio > atlas.overlaps[best].area_ratio) best = k;
-            largest[best] = 1;
-        }
-    });
     std::vector<size_t> first_edge(n + 1, 0);
     tbb::parallel_for(size_t(0), n, [&](size_t t) {
         std::array<uint32_t, 3> nb;
@@ -101,13 +85,12 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
     edges.resize(m);
     g.edges.resize(m);
     g.edge_weight.resize(m);
-    strongest.assign(m, 0);
-    // The entry of b in a's list (a and b overlap).
-    auto entry = [&](uint32_t a, uint32_t b) {
+    // A_ba / A_b of the pair, from b's list.
+    auto ratio = [&](uint32_t a, uint32_t b) {
         const auto first = atlas.overlaps.begin() + atlas.overlap_offset[a];
         const auto last = atlas.overlaps.begin() + atlas.overlap_offset[a + 1];
-        return size_t(std::lower_bound(first, last, b, [](const Overlap& o, uint32_t x) { return o.other < x; }) -
-                      atlas.overlaps.begin());
+        auto it = std::lower_bound(first, last, b, [](const Overlap& o, uint32_t x) { return o.other < x; });
+        return it != last && it->other == b ? double(it->area_ratio) : 0.0;
     };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& range) {
         for (size_t t = range.begin(); t != range.end(); ++t) {
@@ -122,14 +105,11 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
                 if (o == o_end || (i < k && nb[size_t(i)] < o->other)) {
                     edges[out] = {a, nb[size_t(i)], true, false, 0};
                     g.edge_weight[out] = 1.0;
-                    strongest[out] = 1;
                     ++i;
                 } else {
-                    const size_t back = entry(o->other, a);
                     edges[out] = {a, o->other, false, false, 0};
                     g.edge_weight[out] = options.overlap_edge_weight *
-                                         std::max(0.5 * (double(o->area_ratio) + double(atlas.overlaps[back].area_ratio)), 1e-3);
-                    strongest[out] = largest[size_t(o - atlas.overlaps.begin())] | largest[back];
+                                         std::max(0.5 * (double(o->area_ratio) + ratio(o->other, a)), 1e-3);
                     ++o;
                 }
                 g.edges[out] = {a, edges[out].b};
@@ -487,8 +467,7 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
     out.seconds_features = seconds_since(t0);
 
     t0 = std::chrono::steady_clock::now();
-    std::vector<uint8_t> strongest;
-    FieldGraph graph = make_field_graph(atlas, set, features, options, out.edges, strongest);
+    FieldGraph graph = make_field_graph(atlas, set, features, options, out.edges);
     out.seconds_graph = seconds_since(t0);
     const auto t_solver = std::chrono::steady_clock::now();
     std::vector<Vec3> u(n);
@@ -503,24 +482,7 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
             u[t] = d.normalized();
         }
     } else {
-        CrossFieldResult solved;
-        if (options.solve_on_strongest_overlaps) {
-            // The solve's graph: the same nodes (moved over and back), the flagged edges.
-            FieldGraph reduced;
-            reduced.normal = std::move(graph.normal);
-            reduced.area = std::move(graph.area);
-            reduced.align_direction = std::move(graph.align_direction);
-            reduced.align_weight = std::move(graph.align_weight);
-            for (size_t e = 0; e < graph.edges.size(); ++e)
-                if (strongest[e]) reduced.edges.push_back(graph.edges[e]), reduced.edge_weight.push_back(graph.edge_weight[e]);
-            solved = solve_cross_field(reduced, options.solver);
-            graph.normal = std::move(reduced.normal);
-            graph.area = std::move(reduced.area);
-            graph.align_direction = std::move(reduced.align_direction);
-            graph.align_weight = std::move(reduced.align_weight);
-        } else {
-            solved = solve_cross_field(graph, options.solver);
-        }
+        CrossFieldResult solved = solve_cross_field(graph, options.solver);
         u = std::move(solved.direction);
         out.hard_constraints = solved.hard_constraints;
     }

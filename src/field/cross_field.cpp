@@ -569,9 +569,8 @@ std::vector<Complex> solve_multilevel(const FieldGraph& graph, const CrossFieldO
         std::vector<Complex> fine(L.n);
         tbb::parallel_for(size_t(0), L.n, [&](size_t i) { fine[i] = L.p[i] * z[L.parent[i]]; });
         z.swap(fine);
-        int iters = l == 0 ? options.multilevel_finest_iterations : options.multilevel_smoothing_iterations;
-        const int cg = smooth_linear(L, iters, z);
-        const int sweeps = smooth_eigen(L, iters, result.components, z);
+        const int cg = smooth_linear(L, options.multilevel_smoothing_iterations, z);
+        const int sweeps = smooth_eigen(L, options.multilevel_smoothing_iterations, result.components, z);
         result.levels[l].smoothing_iterations = std::max(cg, sweeps);
         result.levels[l].smooth_seconds = seconds_since(t0);
     }
@@ -640,7 +639,6 @@ CrossFieldResult solve_cross_field(const FieldGraph& graph, const CrossFieldOpti
 
     if (options.multilevel_aggregate_size < 2) fail("multilevel_aggregate_size must be >= 2");
     if (options.multilevel_smoothing_iterations < 0) fail("multilevel_smoothing_iterations must be >= 0");
-    if (options.multilevel_finest_iterations < 0) fail("multilevel_finest_iterations must be >= 0");
     const bool multilevel = options.method == CrossFieldMethod::Multilevel ||
                             (options.method == CrossFieldMethod::Automatic && size_t(k) >= options.multilevel_threshold);
     ComplexVector z = ComplexVector::Zero(k);

@@ -26,12 +26,6 @@ struct AtlasFieldOptions {
     // Weight of a cross-image overlap edge in the smoothness energy, per unit of overlap area ratio
     // (same-image edges weigh 1).
     double overlap_edge_weight = 1.0;
-    // The smoothness solve uses, besides the same-image edges, only each triangle's largest overlap with each
-    // other image (an edge is kept if it is the largest for either of its triangles): about a third of the
-    // edges of G_ov. Every image stays coupled to every image it overlaps, and on the test scenes the field
-    // gets the same singularities (26 views x 200 px: the same index sums on nine scenes, one singularity
-    // fewer on one). Rotations, the spanning tree, cycles and singularities always use all of G_ov.
-    bool solve_on_strongest_overlaps = true;
     // Optional: a field given by the user (see read_field_file); when set, nothing is solved.
     std::vector<Vec3f> given_directions;
 };

@@ -52,11 +52,6 @@ struct CrossFieldOptions {
     // Multilevel: smoothing iterations per level on the way up (>= 0): preconditioned CG iterations on
     // aligned components, damped Jacobi sweeps of the unit field on unaligned ones.
     int multilevel_smoothing_iterations = 100;
-    // Multilevel: the same on the finest level (>= 0), which holds nearly all of the work (its matrix is ten
-    // times the next level's). What it adds there is local detail: the next level's field, prolonged, already
-    // carries the field's topology. 30 gives the same singularities as 100 on the atlas tests and on nine
-    // scenes at 26 x 200 px, and energies within 3% of the direct solve on the multilevel tests; 10 does not.
-    int multilevel_finest_iterations = 30;
     // Overall scale of the soft alignment terms against smoothness (lambda: the term of node i is
     // lambda * area_i * align_weight_i * |z_i - a_i|^2). >= 0.
     double alignment_strength = 1.0;
