@@ -27,6 +27,7 @@
 #include "rangequad/quad/bem_check.h"
 #include "rangequad/quad/check_report.h"
 #include "rangequad/quad/mesh_check.h"
+#include "rangequad/quad/quad_mesh_repair.h"
 #include "rangequad/scene/load_scene.h"
 
 using namespace rangequad;
@@ -99,6 +100,7 @@ struct MeshArgs {
     bool msh22 = false;
     bool uv = false;
     bool keep_invalid = false;
+    bool no_repair = false;
 };
 
 struct PreviewArgs {
@@ -415,6 +417,37 @@ int run_param(const ParamArgs& a) {
     return 0;
 }
 
+nlohmann::json repair_json(const QuadRepairReport& r) {
+    nlohmann::json left = nlohmann::json::array();
+    for (const auto& l : r.loops_left)
+        left.push_back({{"edges", l.edges}, {"length", l.length}, {"position", {l.position.x(), l.position.y(), l.position.z()}},
+                        {"reason", l.reason}});
+    return {{"faces_before", r.faces_before},
+            {"faces_after", r.faces_after},
+            {"faces_removed", r.faces_removed()},
+            {"removed",
+             {{"non_quad", r.removed_non_quad},
+              {"repeated_vertex", r.removed_repeated_vertex},
+              {"zero_area", r.removed_zero_area},
+              {"duplicate", r.removed_duplicate},
+              {"non_manifold_edge", r.removed_non_manifold_edge},
+              {"non_orientable", r.removed_non_orientable},
+              {"non_manifold_vertex", r.removed_non_manifold_vertex},
+              {"fragment", r.removed_fragment_faces}}},
+            {"fragments", r.removed_fragments},
+            {"flipped_faces", r.flipped_faces},
+            {"loops_found", r.loops_found},
+            {"odd_loops", r.odd_loops},
+            {"parity_paths", r.parity_paths},
+            {"parity_path_faces", r.parity_path_faces},
+            {"loops_filled", r.loops_filled},
+            {"faces_added", r.faces_added},
+            {"vertices_added", r.vertices_added},
+            {"new_corner_min_deg", r.new_corner_min_deg},
+            {"loops_left", left},
+            {"seconds", r.seconds}};
+}
+
 int run_mesh(const MeshArgs& a) {
     if (!is_poly_mesh_output_path(a.output))
         throw InputError(a.output + ": the output must end in .obj, .ply or .msh");
@@ -429,6 +462,7 @@ int run_mesh(const MeshArgs& a) {
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
     o.quads.write_uv = a.uv;
+    o.repair = !a.no_repair;
     if (!a.atlas.field_file.empty()) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
@@ -438,16 +472,19 @@ int run_mesh(const MeshArgs& a) {
     const QuadExtractionStats& qs = r.quads.stats;
     if (!a.in.quiet) {
         print_param_summary(r.parametrized);
+        const size_t quads = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;
         std::printf("quads: %zu faces (%zu quads, %zu other), %zu vertices, %zu singular vertices, %zu boundary loops; "
                     "%.1f%% of corners in [70, 110] deg\n",
-                    rep.faces, qs.quads, rep.faces - qs.quads, rep.vertices, rep.irregular_vertices, rep.boundary_loops,
+                    rep.faces, quads, rep.faces - quads, rep.vertices, rep.irregular_vertices, rep.boundary_loops,
                     100.0 * rep.good_corner_fraction);
         std::printf("check: %s\n", validity_summary(rep).c_str());
     }
-    if (a.verbose)
-        std::printf("seconds: acquisition %.3f, atlas %.3f, field %.3f, param %.3f, quads %.3f, check %.3f\n", seconds_acquire,
-                    r.parametrized.seconds.atlas, r.parametrized.seconds.field, r.parametrized.seconds.param,
-                    r.parametrized.seconds.quads, r.seconds_check);
+    if (a.verbose) {
+        if (!a.no_repair) std::printf("repair: %s\n", repair_summary(r.repair).c_str());
+        std::printf("seconds: acquisition %.3f, atlas %.3f, field %.3f, param %.3f, quads %.3f, repair %.3f, check %.3f\n",
+                    seconds_acquire, r.parametrized.seconds.atlas, r.parametrized.seconds.field, r.parametrized.seconds.param,
+                    r.parametrized.seconds.quads, r.seconds_repair, r.seconds_check);
+    }
     const bool valid = rep.validity.valid;
     if (!valid) {
         size_t shown = 0;
@@ -476,7 +513,8 @@ int run_mesh(const MeshArgs& a) {
     if (!a.stats.empty()) {
         nlohmann::json j = param_stats_json(r.parametrized, seconds_acquire);
         j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
-        j["quads"] = qs.quads;
+        j["quads"] = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;
+        j["extracted_quads"] = qs.quads;
         j["faces"] = rep.faces;
         j["vertices"] = rep.vertices;
         j["valid"] = valid;
@@ -491,7 +529,9 @@ int run_mesh(const MeshArgs& a) {
         j["genus"] = genus;
         j["good_corner_fraction"] = rep.good_corner_fraction;
         j["self_intersecting_pairs"] = rep.self_intersecting_pairs;
+        j["repair"] = a.no_repair ? nlohmann::json(nullptr) : repair_json(r.repair);
         j["seconds"]["quads"] = r.parametrized.seconds.quads;
+        j["seconds"]["repair"] = r.seconds_repair;
         j["seconds"]["check"] = r.seconds_check;
         write_text_file(a.stats, j.dump(2) + "\n");
         if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
@@ -662,6 +702,7 @@ int main(int argc, char** argv) {
     mesh->add_flag("--msh22", ma.msh22, "Write Gmsh MSH 2.2 instead of 4.1 (bempp-cl reads 2.2)");
     mesh->add_flag("--uv", ma.uv, "Write per-vertex parametric coordinates (OBJ vt, PLY u v)");
     mesh->add_flag("--keep-invalid", ma.keep_invalid, "Write the mesh even when it fails validation (exit code stays 1)");
+    mesh->add_flag("--no-repair", ma.no_repair, "Skip the repair of extraction's defects (small holes, odd faces) before the check");
     mesh->add_flag("-v,--verbose", ma.verbose, "Print timings per stage");
 
     std::string info_input;

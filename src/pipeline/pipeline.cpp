@@ -35,6 +35,12 @@ MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surfa
     if (options.progress) options.progress("quads");
     ParametrizedAtlas& p = out.parametrized;
     p.seconds.quads = timed([&] { out.quads = extract_quads(p.atlas, p.param, surface, options.quads); });
+    if (options.repair) {
+        if (options.progress) options.progress("repair");
+        // New vertices go onto the surface exactly when extraction's do.
+        const SceneSource* onto = options.quads.snap_to_surface ? surface : nullptr;
+        out.seconds_repair = timed([&] { out.repair = repair_quad_mesh(out.quads.mesh, onto, options.repair_options); });
+    }
     if (options.progress) options.progress("check");
     out.seconds_check = timed([&] { out.report = check_mesh(out.quads.mesh, options.check); });
     return out;

@@ -10,6 +10,7 @@
 #include "rangequad/param/parametrization.h"
 #include "rangequad/quad/mesh_check.h"
 #include "rangequad/quad/quad_extraction.h"
+#include "rangequad/quad/quad_mesh_repair.h"
 #include "rangequad/scene/scene_source.h"
 
 namespace rangequad {
@@ -19,6 +20,9 @@ struct PipelineOptions {
     AtlasFieldOptions field;
     ParamOptions param;
     QuadExtractionOptions quads;
+    // Repair what extraction leaves (small holes, odd faces, non-manifold spots) before the check.
+    bool repair = true;
+    QuadRepairOptions repair_options;
     MeshCheckOptions check;
     // Called from the calling thread before each stage with its name ("atlas", "field", "param", ...).
     std::function<void(const std::string&)> progress;
@@ -41,12 +45,13 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
 
 struct MeshedAtlas {
     ParametrizedAtlas parametrized;
-    QuadExtraction quads;
+    QuadExtraction quads;  // quads.mesh repaired when options.repair; quads.stats are extraction's own
+    QuadRepairReport repair;  // all zero without options.repair
     MeshReport report;    // check_mesh of quads.mesh with options.check
-    double seconds_check = 0.0;
+    double seconds_repair = 0.0, seconds_check = 0.0;
 };
 
-// The whole job: parametrize, extract the quads (snapped onto `surface` when given), validate. The mesh is
+// The whole job: parametrize, extract the quads (snapped onto `surface` when given), repair, validate. The mesh is
 // returned whether or not it is valid; the caller decides what to write.
 MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options = {});
 
