@@ -184,6 +184,45 @@ TEST(QuadMeshRepair, KeepsTheGenusOfATorusAndPutsNewVerticesOnIt) {
     EXPECT_GT(smallest_corner_deg(mesh), 20.0);
 }
 
+TEST(QuadMeshRepair, LeavesLoopsAroundAHandleOpen) {
+    // A ring of quads cut out around the tube leaves two loops that bound no disk on the torus: filling them
+    // would make it a sphere. Their membranes span the tube's cross-section, a tube radius from the surface.
+    const int nu = 24, nv = 12;
+    const CsgSource source(make_torus(1.0, 0.4), "torus");
+    std::set<size_t> ring;
+    for (int j = 0; j < nv; ++j) ring.insert(size_t(5 * nv + j));
+    PolyMesh mesh = without_faces(quad_torus(nu, nv), ring);
+    const QuadRepairReport r = repair_quad_mesh(mesh, &source);
+    EXPECT_EQ(r.loops_found, 2u);
+    EXPECT_EQ(r.loops_filled, 0u);
+    ASSERT_EQ(r.loops_left.size(), 2u);
+    for (const QuadRepairLoop& left : r.loops_left) {
+        EXPECT_EQ(left.edges, size_t(nv));
+        EXPECT_EQ(left.reason, "fill_off_surface");
+    }
+    EXPECT_EQ(mesh.face_count(), size_t(nu * nv - nv));
+}
+
+TEST(QuadMeshRepair, CarriesUvToNewVertices) {
+    const int n = 6;
+    PolyMesh mesh = without_faces(cube_sphere(n), {cube_face(n, 2, 1, 1), cube_face(n, 2, 2, 1), cube_face(n, 2, 1, 2),
+                                                   cube_face(n, 2, 2, 2)});
+    for (const Vec3& p : mesh.positions) mesh.uv.emplace_back(p.x(), p.y());
+    const QuadRepairReport r = repair_quad_mesh(mesh, nullptr);
+    EXPECT_EQ(r.loops_filled, 1u);
+    ASSERT_EQ(mesh.uv.size(), mesh.positions.size());
+    // New vertices get the average uv of the vertices they came from; with uv = (x, y) that is close to their
+    // own (x, y) (a small hole: no vertex moves far from the average of its sources).
+    EXPECT_EQ(r.vertices_removed, 1u);  // the hole's centre
+    for (const auto& uv : mesh.uv) EXPECT_TRUE(uv.allFinite());
+    const size_t first_new = mesh.positions.size() - r.vertices_added;
+    for (size_t v = first_new; v < mesh.uv.size(); ++v) {
+        EXPECT_NEAR(mesh.uv[v].y(), mesh.positions[v].y(), 0.05) << v;
+        EXPECT_NEAR(mesh.uv[v].x(), mesh.positions[v].x(), 0.05) << v;
+    }
+    expect_valid_closed(mesh, {0});
+}
+
 TEST(QuadMeshRepair, PairsOddLoopsByAParityPathAndFillsThem) {
     const int nu = 24, nv = 12;
     const CsgSource source(make_torus(1.0, 0.4), "torus");

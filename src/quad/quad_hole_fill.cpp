@@ -324,6 +324,24 @@ void relax(Patch& patch, const std::vector<std::vector<uint32_t>>& neighbours, i
         }
 }
 
+// The worst corner of the patch's faces (quad_shape, in 3D: below 0 for a reflex corner), or -infinity with
+// `why` set when a face folds: it turns against the surface (or, without a surface, against the hole's
+// surroundings), or a triangle of its centroid fan turns against the face (the fan then overlaps itself).
+double fill_quality(const Patch& patch, const SceneSource* surface, const Vec3& normal, double loop_length, const char*& why) {
+    const double step = 1e-3 * loop_length / double(patch.ring_size);
+    double worst = M_PI;
+    for (const Quad& q : patch.quads) {
+        const std::array<Vec3, 4> c = {patch.position[q[0]], patch.position[q[1]], patch.position[q[2]], patch.position[q[3]]};
+        const Vec3 area = polygon_vector_area({c[0], c[1], c[2], c[3]});
+        const Vec3 centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+        bool folded = !(area.dot(surface_normal(surface, centre, step, normal)) > 0);
+        for (int k = 0; k < 4 && !folded; ++k) folded = !((c[k] - centre).cross(c[(k + 1) % 4] - centre).dot(area) > 0);
+        if (folded) return why = "fill_folds", -std::numeric_limits<double>::infinity();
+        worst = std::min(worst, quad_shape(c, area));
+    }
+    return worst;
+}
+
 // How one fill is laid out and split.
 struct Strategy {
     bool on_circle;  // the 2D layout: best-fit plane (falling back to the circle) or circle
@@ -331,9 +349,9 @@ struct Strategy {
 };
 
 // Builds and places one fill. Returns its worst corner (quad_shape over the new faces, in 3D), or -infinity
-// when it folds or its membrane lies far from the surface.
+// with `why` set when it folds or its membrane lies far from the surface.
 double try_fill(Patch& patch, const HalfEdges& he, const std::vector<Vec3>& ring, const Vec3& normal, Strategy strategy,
-                const SceneSource* surface, const QuadRepairOptions& options, double loop_length) {
+                const SceneSource* surface, const QuadRepairOptions& options, double loop_length, const char*& why) {
     constexpr double kRejected = -std::numeric_limits<double>::infinity();
     const size_t n = ring.size();
     patch.xy = layout(ring, normal, strategy.on_circle);
@@ -347,7 +365,7 @@ double try_fill(Patch& patch, const HalfEdges& he, const std::vector<Vec3>& ring
     for (uint32_t i = 0; i < n; ++i) loop[i] = i;
     Subdivider subdivider(patch, he, perimeter / double(n));
     if (strategy.inset) {
-        if (!subdivider.inset(loop)) return kRejected;
+        if (!subdivider.inset(loop)) return why = "fill_folds", kRejected;  // the ring would be inverted
     } else {
         subdivider.fill(loop);
     }
@@ -361,31 +379,33 @@ double try_fill(Patch& patch, const HalfEdges& he, const std::vector<Vec3>& ring
     // First the membrane the boundary spans, then its distance to the surface: a loop around a handle spans
     // a disk across the solid, far from the surface, where a hole's membrane lies close to it.
     relax(patch, neighbours, options.relax_iterations, surface, false);
-    if (surface && surface->has_distance()) {
-        const double radius = loop_length / (2 * M_PI);
-        for (size_t v = n; v < patch.position.size(); ++v)
-            if ((surface->closest_point(patch.position[v]) - patch.position[v]).norm() > options.max_projection_fraction * radius)
-                return kRejected;
-        relax(patch, neighbours, std::max(1, options.relax_iterations / 2), surface, true);
+    if (!surface || !surface->has_distance()) return fill_quality(patch, surface, normal, loop_length, why);
+    const double radius = loop_length / (2 * M_PI);
+    for (size_t v = n; v < patch.position.size(); ++v) {
+        const Vec3 onto = surface->closest_point(patch.position[v]);
+        if ((onto - patch.position[v]).norm() > options.max_projection_fraction * radius)
+            return why = "fill_off_surface", kRejected;
+        patch.position[v] = onto;
     }
-    // No fold: every new face turns the way the surface (or the hole's surroundings) does.
-    const double step = 1e-3 * loop_length / double(n);
-    double worst = M_PI;
-    for (const Quad& q : patch.quads) {
-        const std::array<Vec3, 4> c = {patch.position[q[0]], patch.position[q[1]], patch.position[q[2]], patch.position[q[3]]};
-        const Vec3 area = polygon_vector_area({c[0], c[1], c[2], c[3]});
-        if (!(area.dot(surface_normal(surface, 0.25 * (c[0] + c[1] + c[2] + c[3]), step, normal)) > 0)) return kRejected;
-        worst = std::min(worst, quad_shape(c, area));
-    }
-    return worst;
+    // Relaxing on the surface evens the quads out on smooth surfaces; across a sharp crease it can drag a
+    // vertex onto the wrong side and fold a quad, so it is kept only where it helps.
+    const char* why_projected = nullptr;
+    const double projected = fill_quality(patch, surface, normal, loop_length, why_projected);
+    const std::vector<Vec3> kept = patch.position;
+    relax(patch, neighbours, std::max(1, options.relax_iterations / 2), surface, true);
+    const double relaxed = fill_quality(patch, surface, normal, loop_length, why);
+    if (relaxed >= projected) return relaxed;
+    patch.position = kept;
+    why = why_projected;
+    return projected;
 }
 
 }  // namespace
 
-bool fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& loop, const SceneSource* surface,
-               const QuadRepairOptions& options) {
+const char* fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& loop, const SceneSource* surface,
+                      const QuadRepairOptions& options) {
     const size_t n = loop.edges();
-    if (n < 4 || n % 2) return false;
+    if (n < 4 || n % 2) return "odd_unpaired";
     // The filling runs against the loop's half-edges.
     Patch patch;
     patch.ring_size = n;
@@ -402,18 +422,22 @@ bool fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& loop, co
     }
     if (!(normal.norm() > 0)) normal = polygon_vector_area(ring);
     normal.normalize();
-    // The first strategy whose worst corner is good, else the best one that has no flat or reflex corner:
-    // the plain subdivision keeps the boundary's own vertices as corners, which fails where the boundary
-    // runs straight through several of them (a side of 3 edges facing one of 1); a ring of quads along the
-    // loop absorbs such a boundary and leaves a rounder loop inside.
+    // The first strategy whose worst corner is good, else the best one, by a margin (later strategies cost
+    // more vertices). The plain subdivision keeps the boundary's vertices as corners, which fails where the
+    // boundary runs straight through several of them (a side of 3 edges facing one of 1); a ring of quads
+    // along the loop absorbs such a boundary and leaves a rounder loop inside.
     Patch best;
     double best_worst = -std::numeric_limits<double>::infinity();
-    for (const Strategy strategy : {Strategy{false, false}, Strategy{false, true}, Strategy{true, false}, Strategy{true, true}}) {
-        const double worst = try_fill(patch, he, ring, normal, strategy, surface, options, loop.length);
-        if (worst > best_worst) best_worst = worst, best = patch;
+    const char* why = nullptr;  // the first strategy's failure
+    for (const Strategy strategy : {Strategy{false, false}, Strategy{true, false}, Strategy{false, true}, Strategy{true, true}}) {
+        const char* failure = nullptr;
+        const double worst = try_fill(patch, he, ring, normal, strategy, surface, options, loop.length, failure);
+        if (!why) why = failure;
+        const bool acceptable = best_worst >= 1 * kDeg;
+        if (worst > best_worst + (acceptable ? 10 * kDeg : 0.0)) best_worst = worst, best = patch;
         if (best_worst >= options.good_fill_angle_deg * kDeg) break;
     }
-    if (!(best_worst >= 1 * kDeg)) return false;
+    if (best_worst == -std::numeric_limits<double>::infinity()) return why;
     patch = std::move(best);
     // Commit: new vertices get mesh ids in order.
     std::vector<uint32_t> id(patch.position.size());
@@ -429,7 +453,7 @@ bool fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& loop, co
         }
     }
     for (const Quad& q : patch.quads) soup.quads.push_back({id[q[0]], id[q[1]], id[q[2]], id[q[3]]});
-    return true;
+    return nullptr;
 }
 
 }  // namespace quad_repair_detail

@@ -213,8 +213,8 @@ QuadRepairReport repair_quad_mesh(PolyMesh& mesh, const SceneSource* surface, co
                 report.loops_left.push_back(left_open(loop, "too_large"));
                 continue;
             }
-            if (fill_loop(soup, he, loop, surface, options)) ++report.loops_filled;
-            else report.loops_left.push_back(left_open(loop, "fill_rejected"));
+            if (const char* why = fill_loop(soup, he, loop, surface, options)) report.loops_left.push_back(left_open(loop, why));
+            else ++report.loops_filled;
         }
     }
     report.faces_added = soup.quads.size() - faces_cleaned;

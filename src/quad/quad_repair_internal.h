@@ -81,10 +81,10 @@ QuadSoup clean_to_manifold_quads(const PolyMesh& mesh, const QuadRepairOptions& 
 // appended to report.loops_left.
 void fix_loop_parity(QuadSoup& soup, const SceneSource* surface, QuadRepairReport& report);
 
-// Step 3: fills `loop` (even) with quads appended to soup.quads; false (and nothing changed) when no fill
-// passes the checks.
-bool fill_loop(QuadSoup& soup, const HalfEdges& half_edges, const BoundaryLoop& loop, const SceneSource* surface,
-               const QuadRepairOptions& options);
+// Step 3: fills `loop` (even) with quads appended to soup.quads and returns null; or, when no fill passes the
+// checks, changes nothing and returns why (a QuadRepairLoop reason).
+const char* fill_loop(QuadSoup& soup, const HalfEdges& half_edges, const BoundaryLoop& loop, const SceneSource* surface,
+                      const QuadRepairOptions& options);
 
 }  // namespace quad_repair_detail
 }  // namespace rangequad

@@ -20,15 +20,19 @@
 //    better-shaped quads (the midpoint-to-midpoint one on a regular grid); a face where the path turns
 //    (adjacent edges) becomes three quads around its centre: each split of that hexagon into two quads has
 //    a corner of 180 degrees at a midpoint, the three-quad pattern has none.
-// 3. Filling. Each even loop of at most max_hole_edges edges is filled by recursive splitting (Tam and
-//    Armstrong's loop subdivision): the loop, laid out in its best-fit plane (on a circle by arc length
-//    when that projection is not a simple polygon), is cut by the chord between two of its vertices that
-//    best turns their corners into right angles, subdivided into segments of about the boundary's edge
-//    length, their number chosen so both sub-loops stay even; 4-loops become a quad, 6-loops the best of
-//    two quads or three around a centre. The new inner vertices are relaxed (Laplacian) and put onto the
-//    surface. A fill is kept only if every new face faces the way its surroundings do (no fold) and
-//    projecting onto the surface moved no vertex by more than a third of the loop's radius (a loop around
-//    a handle bounds no disk on the surface: filling it would change the genus); otherwise the loop stays.
+// 3. Filling. Each even loop of at most max_hole_edges edges is filled by recursive loop subdivision (Tam and
+//    Armstrong's): the loop, laid out in its best-fit plane (on a circle by arc length when that projection
+//    is not a simple polygon), is cut by the chord between two of its vertices that best turns their corners
+//    into right angles, subdivided into segments of about the boundary's edge length, their number chosen so
+//    both sub-loops stay even; 4-loops become a quad, 6-loops the best of two quads or three around a
+//    centre. Where the boundary runs straight through several vertices (a side of three edges facing one of
+//    one, as a parity path can leave) every such split has a flat corner, so a second way first lays a ring
+//    of quads along the loop and subdivides the rounder loop inside. The new vertices are relaxed
+//    (Laplacian: the membrane the loop spans), put onto the surface, and relaxed on it where that helps.
+//    A way is rejected if a new face folds (turns against the surface, or its centroid fan overlaps itself)
+//    or if projecting onto the surface moved a vertex by more than max_projection_fraction of the loop's
+//    radius (a loop around a handle spans a disk across the solid, not one on the surface: filling it
+//    would change the genus); of the others, the first whose corners are all good is taken, else the best.
 //    New faces run opposite to the loop's half-edges, so the orientation stays consistent.
 // Loops left open (too large, odd without a partner, or a rejected fill) are reported with where they are.
 //
@@ -60,14 +64,17 @@ struct QuadRepairOptions {
     int relax_iterations = 20;
     // Fills are tried several ways (plain subdivision or a ring of quads first; the loop laid out in its
     // plane or on a circle) until one has all its corners within [this, 180 - this] degrees; otherwise the
-    // best of them is taken, if no corner is flat or reflex (within 1 degree of 180 or beyond).
+    // best of them is taken (a later, costlier way must be better by 10 degrees). Any way that folds a face
+    // is out; a corner a little past 180 degrees (a sharp crease through the hole) is not.
     double good_fill_angle_deg = 30.0;
     // A fill is rejected when projection onto the surface moves a new vertex by more than this fraction of
     // the loop's radius (perimeter / 2 pi): the loop then bounds no disk near the surface.
     double max_projection_fraction = 1.0 / 3.0;
 };
 
-// A boundary loop the repair left open. `reason`: too_large, odd_unpaired, fill_rejected.
+// A boundary loop the repair left open. `reason`: too_large, odd_unpaired (no odd partner in its component),
+// fill_off_surface (the membrane spanning it lies far from the surface: not a disk on it), fill_folds (every
+// way of filling it folds a face).
 struct QuadRepairLoop {
     size_t edges = 0;
     double length = 0.0;
