@@ -56,7 +56,8 @@ bool is_simple_ccw(const std::vector<Vec2>& xy) {
 
 // The ring laid out in its best-fit plane (seen along `normal`), or on a circle by arc length when that is
 // not a simple counter-clockwise polygon.
-std::vector<Vec2> layout(const std::vector<Vec3>& ring, const Vec3& normal, bool on_circle) {
+std::vector<Vec2> layout(const std::vector<Vec3>& ring, const Vec3& normal, bool on_circle, bool& planar) {
+    planar = false;
     const size_t n = ring.size();
     std::vector<Vec2> xy(n);
     if (!on_circle) {
@@ -70,7 +71,7 @@ std::vector<Vec2> layout(const std::vector<Vec3>& ring, const Vec3& normal, bool
         if (axis.dot(normal) < 0) axis = -axis;
         const Vec3 e1 = eig.eigenvectors().col(2), e2 = axis.cross(e1);
         for (size_t i = 0; i < n; ++i) xy[i] = Vec2((ring[i] - centre).dot(e1), (ring[i] - centre).dot(e2));
-        if (is_simple_ccw(xy)) return xy;
+        if (is_simple_ccw(xy)) return planar = true, xy;
     }
     double total = 0;
     std::vector<double> at(n, 0.0);
@@ -342,6 +343,61 @@ double fill_quality(const Patch& patch, const SceneSource* surface, const Vec3& 
     return worst;
 }
 
+// The point at x inside the polygon `xy` (counter-clockwise) interpolated from `values` at its corners by mean
+// value coordinates (Floater 2003; Hormann and Floater 2006 for non-convex polygons): linear functions are
+// reproduced, so the in-plane part of a lifted point is x itself.
+Vec3 mean_value_lift(const std::vector<Vec2>& xy, const std::vector<Vec3>& values, const Vec2& x) {
+    const size_t n = xy.size();
+    std::vector<double> r(n), tan_half(n);
+    for (size_t i = 0; i < n; ++i) r[i] = (xy[i] - x).norm();
+    for (size_t i = 0; i < n; ++i) {
+        const size_t j = (i + 1) % n;
+        const Vec2 a = xy[i] - x, b = xy[j] - x;
+        const double area = cross2(a, b), dot = a.dot(b);
+        if (std::abs(area) <= 1e-14 * r[i] * r[j]) {
+            if (dot < 0) return values[i] + (values[j] - values[i]) * (r[i] / (r[i] + r[j]));  // on the edge
+            tan_half[i] = 0;  // on the edge's line, outside it
+        } else {
+            tan_half[i] = (r[i] * r[j] - dot) / area;
+        }
+    }
+    Vec3 sum = Vec3::Zero();
+    double weights = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double w = (tan_half[(i + n - 1) % n] + tan_half[i]) / r[i];
+        sum += w * values[i];
+        weights += w;
+    }
+    return sum / weights;
+}
+
+// The new vertices moved onto the surface (when it has a distance), then relaxed on it if that helps; the
+// resulting fill_quality. -infinity with why = fill_off_surface when a vertex has to move by more than
+// max_projection_fraction of the loop's radius: a loop around a handle spans a disk across the solid,
+// far from the surface, where a hole's membrane lies close to it.
+double onto_surface_quality(Patch& patch, const std::vector<std::vector<uint32_t>>& neighbours, const SceneSource* surface,
+                            const Vec3& normal, const QuadRepairOptions& options, double loop_length, const char*& why) {
+    if (!surface || !surface->has_distance()) return fill_quality(patch, surface, normal, loop_length, why);
+    const double radius = loop_length / (2 * M_PI);
+    for (size_t v = patch.ring_size; v < patch.position.size(); ++v) {
+        const Vec3 onto = surface->closest_point(patch.position[v]);
+        if ((onto - patch.position[v]).norm() > options.max_projection_fraction * radius)
+            return why = "fill_off_surface", -std::numeric_limits<double>::infinity();
+        patch.position[v] = onto;
+    }
+    // Relaxing on the surface evens the quads out on smooth surfaces; across a sharp crease it can drag a
+    // vertex onto the wrong side and fold a quad, so it is kept only where it helps.
+    const char* why_projected = nullptr;
+    const double projected = fill_quality(patch, surface, normal, loop_length, why_projected);
+    const std::vector<Vec3> kept = patch.position;
+    relax(patch, neighbours, std::max(1, options.relax_iterations / 2), surface, true);
+    const double relaxed = fill_quality(patch, surface, normal, loop_length, why);
+    if (relaxed >= projected) return relaxed;
+    patch.position = kept;
+    why = why_projected;
+    return projected;
+}
+
 // How one fill is laid out and split.
 struct Strategy {
     bool on_circle;  // the 2D layout: best-fit plane (falling back to the circle) or circle
@@ -354,7 +410,8 @@ double try_fill(Patch& patch, const HalfEdges& he, const std::vector<Vec3>& ring
                 const SceneSource* surface, const QuadRepairOptions& options, double loop_length, const char*& why) {
     constexpr double kRejected = -std::numeric_limits<double>::infinity();
     const size_t n = ring.size();
-    patch.xy = layout(ring, normal, strategy.on_circle);
+    bool planar = false;
+    patch.xy = layout(ring, normal, strategy.on_circle, planar);
     patch.position = ring;
     patch.from.assign(n, {});
     patch.quads.clear();
@@ -376,46 +433,58 @@ double try_fill(Patch& patch, const HalfEdges& he, const std::vector<Vec3>& ring
         neighbours[a].push_back(b), neighbours[b].push_back(a);
     }
     for (auto& list : neighbours) std::sort(list.begin(), list.end());
-    // First the membrane the boundary spans, then its distance to the surface: a loop around a handle spans
-    // a disk across the solid, far from the surface, where a hole's membrane lies close to it.
-    relax(patch, neighbours, options.relax_iterations, surface, false);
-    if (!surface || !surface->has_distance()) return fill_quality(patch, surface, normal, loop_length, why);
-    const double radius = loop_length / (2 * M_PI);
-    for (size_t v = n; v < patch.position.size(); ++v) {
-        const Vec3 onto = surface->closest_point(patch.position[v]);
-        if ((onto - patch.position[v]).norm() > options.max_projection_fraction * radius)
-            return why = "fill_off_surface", kRejected;
-        patch.position[v] = onto;
+    // Two placements of the new vertices: the membrane the boundary spans (Laplacian relaxation from the
+    // chords' straight lines), and, for the planar layout, the layout itself lifted off the plane by mean
+    // value interpolation of the boundary (it projects back onto the layout, which has no fold, where the
+    // membrane of a non-convex boundary can fold at its reflex corners). Then the surface.
+    const std::vector<Vec3> initial = patch.position;
+    std::vector<Vec3> best_position;
+    double best = kRejected;
+    for (const bool lift : {false, true}) {
+        if (lift && !planar) break;
+        patch.position = initial;
+        if (lift) {
+            const std::vector<Vec2> ring_xy(patch.xy.begin(), patch.xy.begin() + long(n));
+            for (size_t v = n; v < patch.position.size(); ++v) patch.position[v] = mean_value_lift(ring_xy, ring, patch.xy[v]);
+        } else {
+            relax(patch, neighbours, options.relax_iterations, surface, false);
+        }
+        const char* failure = nullptr;
+        const double quality = onto_surface_quality(patch, neighbours, surface, normal, options, loop_length, failure);
+        if (!lift) why = failure;
+        if (quality > best) best = quality, best_position = patch.position;
     }
-    // Relaxing on the surface evens the quads out on smooth surfaces; across a sharp crease it can drag a
-    // vertex onto the wrong side and fold a quad, so it is kept only where it helps.
-    const char* why_projected = nullptr;
-    const double projected = fill_quality(patch, surface, normal, loop_length, why_projected);
-    const std::vector<Vec3> kept = patch.position;
-    relax(patch, neighbours, std::max(1, options.relax_iterations / 2), surface, true);
-    const double relaxed = fill_quality(patch, surface, normal, loop_length, why);
-    if (relaxed >= projected) return relaxed;
-    patch.position = kept;
-    why = why_projected;
-    return projected;
+    if (best > kRejected) patch.position = best_position;
+    return best;
 }
 
 }  // namespace
 
-const char* fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& loop, const SceneSource* surface,
-                      const QuadRepairOptions& options) {
-    const size_t n = loop.edges();
-    if (n < 4 || n % 2) return "odd_unpaired";
+namespace {
+
+struct FillPlan {
+    Patch patch;
+    double worst = -std::numeric_limits<double>::infinity();  // -infinity: no fill
+    const char* why = nullptr;                                 // then why not
+};
+
+// The best fill of the loop `vertices` (vertices[i] -> vertices[i + 1] a face's half-edge), not yet in soup.
+FillPlan plan_fill(const QuadSoup& soup, const HalfEdges& he, const std::vector<uint32_t>& vertices, const SceneSource* surface,
+                   const QuadRepairOptions& options) {
+    FillPlan plan;
+    const size_t n = vertices.size();
     // The filling runs against the loop's half-edges.
     Patch patch;
     patch.ring_size = n;
-    patch.global.assign(loop.vertices.rbegin(), loop.vertices.rend());
+    patch.global.assign(vertices.rbegin(), vertices.rend());
     std::vector<Vec3> ring(n);
+    double length = 0;
     for (size_t i = 0; i < n; ++i) ring[i] = soup.positions[patch.global[i]];
+    for (size_t i = 0; i < n; ++i) length += (ring[(i + 1) % n] - ring[i]).norm();
     // The surroundings' normal: the faces along the loop.
     Vec3 normal = Vec3::Zero();
     for (size_t i = 0; i < n; ++i) {
-        const uint32_t corner = he.find(loop.vertices[i], loop.vertices[(i + 1) % n]);
+        const uint32_t corner = he.find(vertices[i], vertices[(i + 1) % n]);
         if (corner == kNone) continue;
         const Quad& q = soup.quads[corner / 4];
         normal += polygon_vector_area({soup.positions[q[0]], soup.positions[q[1]], soup.positions[q[2]], soup.positions[q[3]]});
@@ -426,20 +495,20 @@ const char* fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& l
     // more vertices). The plain subdivision keeps the boundary's vertices as corners, which fails where the
     // boundary runs straight through several of them (a side of 3 edges facing one of 1); a ring of quads
     // along the loop absorbs such a boundary and leaves a rounder loop inside.
-    Patch best;
-    double best_worst = -std::numeric_limits<double>::infinity();
-    const char* why = nullptr;  // the first strategy's failure
     for (const Strategy strategy : {Strategy{false, false}, Strategy{true, false}, Strategy{false, true}, Strategy{true, true}}) {
         const char* failure = nullptr;
-        const double worst = try_fill(patch, he, ring, normal, strategy, surface, options, loop.length, failure);
-        if (!why) why = failure;
-        const bool acceptable = best_worst >= 1 * kDeg;
-        if (worst > best_worst + (acceptable ? 10 * kDeg : 0.0)) best_worst = worst, best = patch;
-        if (best_worst >= options.good_fill_angle_deg * kDeg) break;
+        const double worst = try_fill(patch, he, ring, normal, strategy, surface, options, length, failure);
+        if (!plan.why) plan.why = failure;
+        const bool acceptable = plan.worst >= 1 * kDeg;
+        if (worst > plan.worst + (acceptable ? 10 * kDeg : 0.0)) plan.worst = worst, plan.patch = patch;
+        if (plan.worst >= options.good_fill_angle_deg * kDeg) break;
     }
-    if (best_worst == -std::numeric_limits<double>::infinity()) return why;
-    patch = std::move(best);
-    // Commit: new vertices get mesh ids in order.
+    return plan;
+}
+
+// The patch's new vertices and faces into soup (new vertices get mesh ids in order).
+void commit(QuadSoup& soup, const Patch& patch) {
+    const size_t n = patch.ring_size;
     std::vector<uint32_t> id(patch.position.size());
     for (size_t v = 0; v < n; ++v) id[v] = patch.global[v];
     for (size_t v = n; v < patch.position.size(); ++v) {
@@ -453,6 +522,84 @@ const char* fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& l
         }
     }
     for (const Quad& q : patch.quads) soup.quads.push_back({id[q[0]], id[q[1]], id[q[2]], id[q[3]]});
+}
+
+// The loop with its spikes cut off: a loop vertex whose only face is f (the hole turns 270 degrees around
+// it) is where fills come out worst, so f goes and the loop runs along f's other edges instead. f's loop
+// edges must be two or three in a row, and f's other vertices on no boundary (else removing f would pinch
+// them). Faces to remove go to `spikes`, none sharing a vertex. Each cut keeps the loop's parity (2 edges
+// for 2, or 1 for 3).
+std::vector<uint32_t> without_spikes(const QuadSoup& soup, const HalfEdges& he, const std::vector<uint32_t>& loop,
+                                     const std::vector<uint8_t>& on_boundary, std::vector<uint32_t>& spikes) {
+    const size_t n = loop.size();
+    spikes.clear();
+    std::unordered_set<uint64_t> loop_edges;
+    for (size_t i = 0; i < n; ++i) loop_edges.insert(directed_key(loop[i], loop[(i + 1) % n]));
+    std::unordered_set<uint32_t> used;  // vertices of the faces taken
+    std::unordered_map<uint32_t, std::vector<uint32_t>> replacement;  // chain start -> its new path to the end
+    std::unordered_set<uint32_t> skipped;                             // chain vertices left out
+    size_t removed_edges = 0, added_edges = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const uint32_t before = he.find(loop[(i + n - 1) % n], loop[i]), after = he.find(loop[i], loop[(i + 1) % n]);
+        if (before == kNone || after == kNone || before / 4 != after / 4) continue;  // more than one face at loop[i]
+        const uint32_t f = after / 4;
+        const Quad& q = soup.quads[f];
+        bool on_loop[4];
+        int count = 0;
+        for (int k = 0; k < 4; ++k) count += on_loop[k] = loop_edges.count(directed_key(q[k], q[(k + 1) % 4])) > 0;
+        if (count < 2 || count > 3) continue;
+        int k0 = 0;  // the chain's first edge: on the loop, its predecessor not
+        while (!(on_loop[k0] && !on_loop[(k0 + 3) % 4])) ++k0;
+        bool chain = true;
+        for (int c = 0; c < count; ++c) chain = chain && on_loop[(k0 + c) % 4];
+        if (!chain) continue;
+        bool free = true;
+        for (int k = 0; k < 4; ++k) free = free && !used.count(q[k]);
+        if (count == 2) free = free && !on_boundary[q[(k0 + 3) % 4]];
+        if (!free || n - removed_edges - size_t(count) + added_edges + size_t(4 - count) < 4) continue;
+        spikes.push_back(f);
+        for (int k = 0; k < 4; ++k) used.insert(q[k]);
+        std::vector<uint32_t> path;  // from the chain's start back around f to its end, ends excluded
+        if (count == 2) path.push_back(q[(k0 + 3) % 4]);
+        replacement[q[k0]] = path;
+        for (int c = 1; c < count; ++c) skipped.insert(q[(k0 + c) % 4]);
+        removed_edges += size_t(count), added_edges += size_t(4 - count);
+    }
+    if (spikes.empty()) return loop;
+    std::vector<uint32_t> out;
+    for (uint32_t v : loop) {
+        if (skipped.count(v)) continue;
+        out.push_back(v);
+        const auto it = replacement.find(v);
+        if (it != replacement.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+    }
+    return out;
+}
+
+}  // namespace
+
+const char* fill_loop(QuadSoup& soup, const HalfEdges& he, const BoundaryLoop& loop, const std::vector<uint8_t>& on_boundary,
+                      const SceneSource* surface, const QuadRepairOptions& options, size_t& spikes_removed) {
+    spikes_removed = 0;
+    const size_t n = loop.edges();
+    if (n < 4 || n % 2) return "odd_unpaired";
+    FillPlan plan = plan_fill(soup, he, loop.vertices, surface, options);
+    if (plan.worst < options.good_fill_angle_deg * kDeg) {
+        // A poor fill: try again with the spikes cut off, and keep that if it is clearly better.
+        std::vector<uint32_t> spikes;
+        const std::vector<uint32_t> cut = without_spikes(soup, he, loop.vertices, on_boundary, spikes);
+        if (!spikes.empty()) {
+            FillPlan other = plan_fill(soup, he, cut, surface, options);
+            const bool acceptable = plan.worst >= 1 * kDeg;
+            if (other.worst > plan.worst + (acceptable ? 10 * kDeg : 0.0)) {
+                plan = std::move(other);
+                for (uint32_t f : spikes) soup.quads[f] = {kNone, kNone, kNone, kNone};
+                spikes_removed = spikes.size();
+            }
+        }
+    }
+    if (plan.worst == -std::numeric_limits<double>::infinity()) return plan.why;
+    commit(soup, plan.patch);
     return nullptr;
 }
 

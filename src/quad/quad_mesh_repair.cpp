@@ -142,7 +142,7 @@ double smallest_new_corner_deg(const QuadSoup& soup, const std::set<Quad>& kept)
     double smallest = 180.0;
     bool any = false;
     for (const Quad& q : soup.quads) {
-        if (kept.count(q)) continue;
+        if (q[0] == kNone || kept.count(q)) continue;
         any = true;
         for (int k = 0; k < 4; ++k) {
             const Vec3& p = soup.positions[q[k]];
@@ -158,7 +158,8 @@ double smallest_new_corner_deg(const QuadSoup& soup, const std::set<Quad>& kept)
 size_t write_back(const QuadSoup& soup, PolyMesh& mesh) {
     std::vector<uint32_t> remap(soup.positions.size(), kNone);
     for (const Quad& q : soup.quads)
-        for (uint32_t v : q) remap[v] = 0;
+        if (q[0] != kNone)
+            for (uint32_t v : q) remap[v] = 0;
     PolyMesh out;
     for (size_t v = 0; v < soup.positions.size(); ++v) {
         if (remap[v] == kNone) continue;
@@ -166,9 +167,10 @@ size_t write_back(const QuadSoup& soup, PolyMesh& mesh) {
         out.positions.push_back(soup.positions[v]);
         if (!soup.uv.empty()) out.uv.push_back(soup.uv[v]);
     }
-    out.face_vertices.reserve(4 * soup.quads.size());
+    out.face_vertices.reserve(4 * soup.quads.size());  // dead faces ({kNone...}, cut off spikes) are skipped
     out.face_offsets.reserve(soup.quads.size() + 1);
-    for (const Quad& q : soup.quads) out.add_face({remap[q[0]], remap[q[1]], remap[q[2]], remap[q[3]]});
+    for (const Quad& q : soup.quads)
+        if (q[0] != kNone) out.add_face({remap[q[0]], remap[q[1]], remap[q[2]], remap[q[3]]});
     const size_t dropped = soup.positions.size() - out.positions.size();
     mesh = std::move(out);
     return dropped;
@@ -204,6 +206,9 @@ QuadRepairReport repair_quad_mesh(PolyMesh& mesh, const SceneSource* surface, co
     {
         const HalfEdges he(soup);
         const std::vector<BoundaryLoop> loops = boundary_loops(soup, he, quad_components(soup, he));
+        std::vector<uint8_t> on_boundary(soup.positions.size(), 0);
+        for (const BoundaryLoop& loop : loops)
+            for (uint32_t v : loop.vertices) on_boundary[v] = 1;
         for (const BoundaryLoop& loop : loops) {
             if (loop.edges() % 2) {
                 if (!options.fix_parity) report.loops_left.push_back(left_open(loop, "odd_unpaired"));
@@ -213,8 +218,11 @@ QuadRepairReport repair_quad_mesh(PolyMesh& mesh, const SceneSource* surface, co
                 report.loops_left.push_back(left_open(loop, "too_large"));
                 continue;
             }
-            if (const char* why = fill_loop(soup, he, loop, surface, options)) report.loops_left.push_back(left_open(loop, why));
+            size_t spikes = 0;
+            if (const char* why = fill_loop(soup, he, loop, on_boundary, surface, options, spikes))
+                report.loops_left.push_back(left_open(loop, why));
             else ++report.loops_filled;
+            report.removed_spikes += spikes;
         }
     }
     report.faces_added = soup.quads.size() - faces_cleaned;
@@ -236,7 +244,8 @@ std::string repair_summary(const QuadRepairReport& r) {
         {r.removed_non_manifold_edge, "non-manifold edge"},
         {r.removed_non_orientable, "non-orientable"},
         {r.removed_non_manifold_vertex, "non-manifold vertex"},
-        {r.removed_fragment_faces, "fragment"}};
+        {r.removed_fragment_faces, "fragment"},
+        {r.removed_spikes, "hole spike"}};
     std::string why;
     for (const auto& [n, name] : reasons)
         if (n) why += (why.empty() ? "" : ", ") + std::to_string(n) + " " + name;

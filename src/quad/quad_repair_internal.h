@@ -82,9 +82,11 @@ QuadSoup clean_to_manifold_quads(const PolyMesh& mesh, const QuadRepairOptions& 
 void fix_loop_parity(QuadSoup& soup, const SceneSource* surface, QuadRepairReport& report);
 
 // Step 3: fills `loop` (even) with quads appended to soup.quads and returns null; or, when no fill passes the
-// checks, changes nothing and returns why (a QuadRepairLoop reason).
-const char* fill_loop(QuadSoup& soup, const HalfEdges& half_edges, const BoundaryLoop& loop, const SceneSource* surface,
-                      const QuadRepairOptions& options);
+// checks, changes nothing and returns why (a QuadRepairLoop reason). Faces cut off the loop's spikes for a
+// better fill become {kNone x 4} in soup.quads (dropped on output), counted in `spikes_removed`.
+// `on_boundary`: per vertex, whether it is on any boundary loop.
+const char* fill_loop(QuadSoup& soup, const HalfEdges& half_edges, const BoundaryLoop& loop, const std::vector<uint8_t>& on_boundary,
+                      const SceneSource* surface, const QuadRepairOptions& options, size_t& spikes_removed);
 
 }  // namespace quad_repair_detail
 }  // namespace rangequad

@@ -33,6 +33,10 @@
 //    or if projecting onto the surface moved a vertex by more than max_projection_fraction of the loop's
 //    radius (a loop around a handle spans a disk across the solid, not one on the surface: filling it
 //    would change the genus); of the others, the first whose corners are all good is taken, else the best.
+//    When the best is still poor and the hole has spikes (a loop vertex with a single face: the hole turns
+//    270 degrees around it, as extraction leaves along fold-overs), those faces are cut off (the loop then
+//    runs along their other edges, which keeps its parity) and the fill is tried again; kept if clearly
+//    better.
 //    New faces run opposite to the loop's half-edges, so the orientation stays consistent.
 // Loops left open (too large, odd without a partner, or a rejected fill) are reported with where they are.
 //
@@ -88,11 +92,12 @@ struct QuadRepairReport {
     size_t removed_non_quad = 0, removed_repeated_vertex = 0, removed_zero_area = 0, removed_duplicate = 0;
     size_t removed_non_manifold_edge = 0, removed_non_orientable = 0, removed_non_manifold_vertex = 0;
     size_t removed_fragment_faces = 0, removed_fragments = 0;  // faces, and the open components they made
+    size_t removed_spikes = 0;  // step 3: faces cut off a hole's spikes for a better fill
     size_t flipped_faces = 0;                                  // turned to their patch's orientation
     // Boundary loops after step 1, and how many of them were odd.
     size_t loops_found = 0, odd_loops = 0;
     size_t parity_paths = 0, parity_path_faces = 0;  // paths, and the faces they split
-    size_t loops_filled = 0, faces_added = 0;        // faces added by fills and by splits, net
+    size_t loops_filled = 0, faces_added = 0;        // faces added by fills and by splits (not less removals)
     size_t vertices_added = 0;
     size_t vertices_removed = 0;  // no longer used by a face (or never were)
     double new_corner_min_deg = 0.0;  // the smallest corner angle of the faces the repair made (0: none made)
@@ -101,7 +106,8 @@ struct QuadRepairReport {
 
     size_t faces_removed() const {
         return removed_non_quad + removed_repeated_vertex + removed_zero_area + removed_duplicate +
-               removed_non_manifold_edge + removed_non_orientable + removed_non_manifold_vertex + removed_fragment_faces;
+               removed_non_manifold_edge + removed_non_orientable + removed_non_manifold_vertex + removed_fragment_faces +
+               removed_spikes;
     }
     // Whether the mesh was changed at all.
     bool changed() const {
