@@ -205,6 +205,7 @@ TEST_F(Cli, MeshOfATorusIsAValidGenusOneQuadMeshThatCheckAccepts) {
     EXPECT_GT(j["quads"].get<double>(), 0.6 * area / (0.25 * 0.25));
     EXPECT_LT(j["quads"].get<double>(), 1.2 * area / (0.25 * 0.25));
     EXPECT_EQ(j["seam_residual_max"].get<double>(), j["seam_residual_max"].get<double>());  // present, a number
+    EXPECT_TRUE(j["repair"]["loops_left"].empty());  // the repair ran and left nothing open
     const CliRun c = run("check " + path("t.obj"));
     EXPECT_EQ(c.code, 0) << c.out << c.err;
     // Msh for Gmsh, triangulated.

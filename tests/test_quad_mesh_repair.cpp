@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 #include <set>
 
 #include "poly_mesh_fixtures.h"
@@ -368,6 +369,38 @@ TEST(QuadMeshRepair, LeavesAHoleBeyondTheLimitOpenAndSaysWhere) {
     EXPECT_EQ(filled.loops_filled, 1u);
     expect_valid_closed(mesh, {0});
     EXPECT_GT(smallest_corner_deg(mesh), 20.0);
+}
+
+TEST(QuadMeshRepair, RepairsRandomHolesOnTheSphere) {
+    // Blobs of a few faces grown at random (through shared vertices, so holes touch at vertices and merge),
+    // some faces replaced by triangles: every result must be valid, closed and of genus 0, on the sphere.
+    const int n = 8;
+    const PolyMesh sphere = cube_sphere(n);
+    const CsgSource source(make_sphere(1.0), "unit sphere");
+    std::vector<std::vector<uint32_t>> faces_at(sphere.positions.size());
+    for (uint32_t f = 0; f < sphere.face_count(); ++f)
+        for (uint32_t k = 0; k < 4; ++k) faces_at[sphere.face(f)[k]].push_back(f);
+    for (uint32_t seed = 0; seed < 40; ++seed) {
+        SCOPED_TRACE(seed);
+        std::mt19937 rng(seed);
+        std::set<size_t> drop;
+        for (int hole = 0; hole < 6; ++hole) {
+            std::vector<size_t> blob = {rng() % sphere.face_count()};
+            for (uint32_t grow = rng() % 6; grow > 0; --grow) {
+                const uint32_t v = sphere.face(blob[rng() % blob.size()])[rng() % 4];
+                blob.push_back(faces_at[v][rng() % faces_at[v].size()]);
+            }
+            drop.insert(blob.begin(), blob.end());
+        }
+        PolyMesh mesh = without_faces(sphere, drop);
+        for (size_t f : drop)
+            if (rng() % 4 == 0) mesh.add_face({sphere.face(f)[0], sphere.face(f)[1], sphere.face(f)[2]});
+        const QuadRepairReport r = repair_quad_mesh(mesh, &source);
+        EXPECT_TRUE(r.loops_left.empty()) << repair_summary(r);
+        expect_valid_closed(mesh, {0});
+        EXPECT_LT(farthest_from(source, mesh), 1e-9);
+        EXPECT_GT(r.new_corner_min_deg, 20.0);
+    }
 }
 
 TEST(QuadMeshRepair, RefusesBadOptionsAndMalformedMeshes) {

@@ -156,11 +156,22 @@ public:
             fraction[i] = to_centre > 0 ? std::min(0.4, h_ / to_centre) : 0.0;
             inner[i] = xy(loop[i]) + fraction[i] * (c2 - xy(loop[i]));
         }
+        // Smoothing shrinks a polygon (a hexagon by 0.75 a sweep): scale back to the mean distance from the
+        // centroid that the inset gave.
+        auto spread = [&] {
+            double sum = 0;
+            for (const Vec2& p : inner) sum += (p - c2).norm();
+            return sum / double(m);
+        };
+        const double before = spread();
         for (int sweep = 0; sweep < 5; ++sweep) {
             std::vector<Vec2> next(m);
             for (size_t i = 0; i < m; ++i) next[i] = 0.5 * inner[i] + 0.25 * (inner[(i + m - 1) % m] + inner[(i + 1) % m]);
             inner = next;
         }
+        const double after = spread();
+        if (after > 0)
+            for (Vec2& p : inner) p = c2 + (before / after) * (p - c2);
         if (!is_simple_ccw(inner)) return false;
         std::vector<uint32_t> ring(m);
         for (size_t i = 0; i < m; ++i)
@@ -325,12 +336,19 @@ void relax(Patch& patch, const std::vector<std::vector<uint32_t>>& neighbours, i
         }
 }
 
-// The worst corner of the patch's faces (quad_shape, in 3D: below 0 for a reflex corner), or -infinity with
-// `why` set when a face folds: it turns against the surface (or, without a surface, against the hole's
+// The worst corner of the patch's faces (quad_shape, in 3D: below 0 for a reflex corner), lowered for a new
+// edge shorter than half the boundary's mean edge (90 degrees times its length over that half); or -infinity
+// with `why` set when a face folds: it turns against the surface (or, without a surface, against the hole's
 // surroundings), or a triangle of its centroid fan turns against the face (the fan then overlaps itself).
 double fill_quality(const Patch& patch, const SceneSource* surface, const Vec3& normal, double loop_length, const char*& why) {
-    const double step = 1e-3 * loop_length / double(patch.ring_size);
+    const double h = loop_length / double(patch.ring_size);
+    const double step = 1e-3 * h;
     double worst = M_PI;
+    for (const uint64_t e : patch.edges) {
+        const uint32_t a = uint32_t(e >> 32), b = uint32_t(e & 0xFFFFFFFFu);
+        if (a < patch.ring_size && b < patch.ring_size) continue;  // the boundary's own, or a chord between its vertices
+        worst = std::min(worst, M_PI / 2 * (patch.position[a] - patch.position[b]).norm() / (0.5 * h));
+    }
     for (const Quad& q : patch.quads) {
         const std::array<Vec3, 4> c = {patch.position[q[0]], patch.position[q[1]], patch.position[q[2]], patch.position[q[3]]};
         const Vec3 area = polygon_vector_area({c[0], c[1], c[2], c[3]});
