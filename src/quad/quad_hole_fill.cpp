@@ -231,8 +231,8 @@ private:
     }
 
     // Cost of a chord, in degrees: how far its four new corners are from right angles (or straight ones,
-    // which a later chord splits), how far its segments are from the boundary's edge length, how unequal the
-    // two sides are and how long it is against the loop's size.
+    // which a later chord splits), how poor a side is that is a quad already, how far its segments are from
+    // the boundary's edge length, how unequal the two sides are and how long it is against the loop's size.
     void consider(const std::vector<uint32_t>& loop, size_t i, size_t j, Chord& best) const {
         const size_t m = loop.size();
         double angles[4];
@@ -252,7 +252,26 @@ private:
             const size_t a = size_t(d + k), b = size_t(int(m) - d + k);
             if (a < 4 || b < 4 || a >= m || b >= m) continue;
             if (k == 1 && edge_exists(loop[i], loop[j])) continue;
-            const double cost = angle_cost + 60 * std::abs(std::log(length / k / h_)) +
+            // A side that is a quad already: its shape is known now (the chord's points are evenly spaced).
+            double quad_cost = 0;
+            for (const bool first : {true, false}) {
+                if ((first ? a : b) != 4) continue;
+                std::vector<Vec2> corners;
+                const Vec2 from = xy(loop[i]), to = xy(loop[j]);
+                if (first) {
+                    for (size_t v = i; v <= j; ++v) corners.push_back(xy(loop[v]));
+                    for (int t = k - 1; t >= 1; --t) corners.push_back(from + (to - from) * (double(t) / k));
+                } else {
+                    for (size_t v = j; v < j + (m - size_t(d)) + 1; ++v) corners.push_back(xy(loop[v % m]));
+                    for (int t = 1; t < k; ++t) corners.push_back(from + (to - from) * (double(t) / k));
+                }
+                std::array<Vec3, 4> c;
+                for (int q = 0; q < 4; ++q) c[q] = Vec3(corners[q].x(), corners[q].y(), 0.0);
+                const double shape = quad_shape(c, Vec3::UnitZ()) / kDeg;
+                if (shape < 5) return;  // a flat or reflex quad
+                quad_cost += 2 * std::max(0.0, 45 - shape);
+            }
+            const double cost = angle_cost + quad_cost + 60 * std::abs(std::log(length / k / h_)) +
                                 20 * std::abs(double(a) - double(b)) / double(a + b) + 20 * length / (perimeter / M_PI);
             if (cost < best.cost) best = {i, j, k, cost};
         }
