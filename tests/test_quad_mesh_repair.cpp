@@ -411,6 +411,9 @@ TEST(QuadMeshRepair, RefusesBadOptionsAndMalformedMeshes) {
     options = {};
     options.max_projection_fraction = 0;
     EXPECT_THROW(repair_quad_mesh(mesh, nullptr, options), InputError);
+    options = {};
+    options.good_fill_angle_deg = 91;
+    EXPECT_THROW(repair_quad_mesh(mesh, nullptr, options), InputError);
     mesh.face_vertices[3] = 1000;
     EXPECT_THROW(repair_quad_mesh(mesh, nullptr), InputError);
 }

@@ -186,6 +186,9 @@ QuadRepairReport repair_quad_mesh(PolyMesh& mesh, const SceneSource* surface, co
     if (!(options.max_projection_fraction > 0))
         throw InputError("repair_quad_mesh: max_projection_fraction must be > 0, not " +
                          std::to_string(options.max_projection_fraction));
+    if (!(options.good_fill_angle_deg >= 0 && options.good_fill_angle_deg <= 90))
+        throw InputError("repair_quad_mesh: good_fill_angle_deg must be in [0, 90], not " +
+                         std::to_string(options.good_fill_angle_deg));
     QuadRepairReport report;
     report.faces_before = mesh.face_count();
     const size_t vertices_before = mesh.vertex_count();

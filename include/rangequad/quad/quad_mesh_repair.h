@@ -63,8 +63,8 @@ struct QuadRepairOptions {
     bool fix_parity = true;
     // Holes of up to this many edges are filled; larger ones are missing coverage and stay, reported.
     size_t max_hole_edges = 64;
-    // Laplacian iterations on the new inner vertices of a fill (each followed by a projection onto the
-    // surface when one is given).
+    // Laplacian sweeps over the new vertices of a fill: this many for the membrane the loop spans, then half
+    // as many on the surface (each followed by a projection onto it), kept where they improve the fill.
     int relax_iterations = 20;
     // Fills are tried several ways (plain subdivision or a ring of quads first; the loop laid out in its
     // plane or on a circle) until one has all its corners within [this, 180 - this] degrees; otherwise the
@@ -116,8 +116,9 @@ struct QuadRepairReport {
 };
 
 // Repairs `mesh` in place (see above). `surface` may be null or without a distance: new vertices then stay
-// where relaxation puts them. Throws InputError when the mesh is malformed (validate_poly_mesh) or an option
-// is out of range (relax_iterations < 0, max_projection_fraction <= 0).
+// where relaxation puts them, and a loop around a handle cannot be told from a hole (it is filled, which
+// changes the genus). Throws InputError when the mesh is malformed (validate_poly_mesh) or an option
+// is out of range (relax_iterations < 0, max_projection_fraction <= 0, good_fill_angle_deg outside [0, 90]).
 QuadRepairReport repair_quad_mesh(PolyMesh& mesh, const SceneSource* surface, const QuadRepairOptions& options = {});
 
 // One line for people: "removed 2 faces (1 non-quad, 1 non-manifold vertex); 4 loops (2 odd): 1 parity path
