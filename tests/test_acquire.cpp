@@ -201,3 +201,37 @@ TEST(Acquire, RejectsBadOptions) {
     o.views = 0;
     EXPECT_THROW(acquire_range_images(src, o), InputError);
 }
+
+// Cauchy-Crofton against the exact areas: a sphere and a torus (isotropic enough for any view set), a cube
+// (the worst case for 26 views: its faces are seen square-on by only 6 of them), and a hollow sphere, whose
+// inner face counts too (every hit is recorded).
+TEST(Acquire, SurfaceAreaEstimateMatchesExactAreas) {
+    struct Case {
+        SdfNodePtr solid;
+        double area, tolerance;
+    };
+    const double pi = 3.14159265358979323846;
+    const Case cases[] = {{make_sphere(1.0), 4.0 * pi, 0.02},
+                          {make_torus(1.0, 0.3), 4.0 * pi * pi * 0.3, 0.03},
+                          {make_box(Vec3(1, 1, 1)), 6.0, 0.08},
+                          {make_difference({make_sphere(1.0), make_sphere(0.5)}), 4.0 * pi * 1.25, 0.02}};
+    for (const Case& c : cases) {
+        CsgSource src(c.solid, "solid");
+        AcquisitionOptions o;
+        o.resolution = 64;
+        const double area = estimate_surface_area(acquire_range_images(src, o));
+        EXPECT_NEAR(area / c.area, 1.0, c.tolerance) << "exact " << c.area << ", estimated " << area;
+    }
+}
+
+TEST(Acquire, ResolutionForPixelSpacingGivesThatSpacing) {
+    CsgSource src(make_sphere(1.0), "s");
+    for (double spacing : {0.5, 0.05, 0.0123}) {
+        AcquisitionOptions o;
+        o.resolution = resolution_for_pixel_spacing(src.bounds(), spacing, o.margin);
+        const double got = orthographic_view_camera(src.bounds(), Vec3::UnitX(), o).pixel_spacing;
+        EXPECT_LE(got, spacing * (1 + 1e-12));
+        o.resolution -= 1;
+        EXPECT_GT(orthographic_view_camera(src.bounds(), Vec3::UnitX(), o).pixel_spacing, spacing);
+    }
+}

@@ -1,5 +1,7 @@
 // rangequad command line: parses, calls the library, reports. Exit codes: 0 success, 2 bad input or usage,
 // 1 internal failure.
+#include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -137,7 +139,7 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
                     "Scene .json, OpenSCAD .csg/.scad, .vdb grid, mesh (.obj .ply .stl .off), or range images (.exr .pfm, list, folder); "
                     "omitted: the built-in default scene");
     cmd->add_option("--views", a.views, "Number of orthographic views (26: cube directions)")->check(CLI::Range(1, 10000));
-    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200)")
+    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200; param and mesh: chosen from the quad size, 4 pixels per quad edge)")
         ->check(CLI::Range(2, 16384));
     cmd->add_option("--margin", a.margin, "Border around the bounds, relative to the longest side (default 0.05)")
         ->check(CLI::Range(0.0, 10.0));
@@ -187,7 +189,18 @@ AtlasOptions atlas_options(const AtlasArgs& a) {
 }
 
 // Renders the input scene, or reads the input range images.
-RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr) {
+// What the output quads should be, for choosing the resolution when neither --resolution nor the scene file
+// sets it: quad size in scene units, or a count (0: the parametrization's default count).
+struct QuadTarget {
+    double quad_size = 0.0;
+    double quads = 0.0;
+};
+
+// Pixels per quad edge when the resolution is chosen for the quads: the parametrization refuses below 3.
+constexpr double kAutoPixelsPerQuad = 4.0;
+
+RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
+                                  const QuadTarget* auto_resolution = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
@@ -214,6 +227,18 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     ao.max_hits_per_pixel = a.max_hits;
     if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
     if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());
+    if (auto_resolution && !a.resolution && !scene.acquisition.resolution) {
+        // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
+        AcquisitionOptions probe = ao;
+        probe.resolution = 64;
+        const double area = estimate_surface_area(acquire_range_images(*scene.source, probe));
+        const double quads = auto_resolution->quads > 0.0 ? auto_resolution->quads : ParamOptions{}.target_quads;
+        const double h = auto_resolution->quad_size > 0.0 ? auto_resolution->quad_size : std::sqrt(area / quads);
+        ao.resolution = std::clamp(resolution_for_pixel_spacing(scene.source->bounds(), h / kAutoPixelsPerQuad, ao.margin), 32, 512);
+        if (!a.quiet)
+            std::printf("resolution: %d px across, for quads of size %.4g (%.4g units of area, about %.0f quads; --resolution sets it)\n",
+                        ao.resolution, h, area, area / (h * h));
+    }
     if (!a.quiet && isatty(fileno(stderr))) {
         ao.progress = [](int done, int all) {
             std::fprintf(stderr, "\rrendering views %d/%d", done, all);
@@ -384,7 +409,8 @@ int run_param(const ParamArgs& a) {
     if (!a.output.empty()) require_output_folder(a.output);
     if (!a.stats.empty()) require_output_folder(a.stats);
     const auto start = std::chrono::steady_clock::now();
-    RangeImageSet set = obtain_range_images(a.in);
+    const QuadTarget target{a.quad_size, a.quads};
+    RangeImageSet set = obtain_range_images(a.in, nullptr, &target);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
     o.param.omega = a.omega;
@@ -422,10 +448,9 @@ int run_mesh(const MeshArgs& a) {
     if (!a.stats.empty()) require_output_folder(a.stats);
     const auto start = std::chrono::steady_clock::now();
     InputArgs in = a.in;
-    // Quads need about 3 pixels each: the default resolution is chosen for the default quad count.
-    if (!in.resolution && (in.input.empty() || !is_range_image_path(in.input))) in.resolution = 128;
     std::unique_ptr<SceneSource> source;
-    const RangeImageSet set = obtain_range_images(in, &source);
+    const QuadTarget target{a.quad_size, a.quads};
+    const RangeImageSet set = obtain_range_images(in, &source, &target);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
     o.quads.write_uv = a.uv;

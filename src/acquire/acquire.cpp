@@ -173,4 +173,21 @@ RangeImageSet acquire_range_images(const SceneSource& source, const AcquisitionO
     return set;
 }
 
+double estimate_surface_area(const RangeImageSet& set) {
+    double sum = 0.0;
+    int views = 0;
+    for (const RangeView& v : set.views) {
+        if (v.camera.projection != Projection::Orthographic) continue;
+        sum += double(v.sample_count()) * v.camera.pixel_spacing * v.camera.pixel_spacing;
+        ++views;
+    }
+    return views ? 2.0 * sum / views : 0.0;
+}
+
+int resolution_for_pixel_spacing(const Box3& bounds, double spacing, double margin) {
+    if (!(spacing > 0.0) || bounds.isEmpty()) return 2;
+    const double across = bounds.sizes().maxCoeff() * (1.0 + 2.0 * margin) / spacing + 1.0;
+    return int(std::min(1e9, std::max(2.0, std::ceil(across))));
+}
+
 }  // namespace rangequad

@@ -48,4 +48,15 @@ Camera orthographic_view_camera(const Box3& bounds, const Vec3& direction, const
 RangeImageSet acquire_range_images(const SceneSource& source, const AcquisitionOptions& options = {},
                                    AcquisitionReport* report = nullptr);
 
+// The area of the surface that orthographic range images saw, by the Cauchy-Crofton formula: a line in
+// direction d crosses the surface sum |cos| times per unit area, and |cos| averages 1/2 over directions, so
+// area = 2 x the mean over views of (hits x pixel area). Cheap (a count), and good to a few percent with
+// 26 views (a cube: 6 % low), which is what choosing a resolution needs. Pinhole views are skipped; 0 when
+// there is no orthographic view.
+double estimate_surface_area(const RangeImageSet& set);
+
+// The smallest AcquisitionOptions::resolution whose pixel spacing is at most `spacing` for `bounds` and
+// `margin` (see orthographic_view_camera), at least 2.
+int resolution_for_pixel_spacing(const Box3& bounds, double spacing, double margin);
+
 }  // namespace rangequad
