@@ -223,3 +223,21 @@ TEST_F(Cli, MeshRefusesBadOutputsAndTinyQuadsWritingNothing) {
     EXPECT_NE(r.err.find("raise the resolution"), std::string::npos) << r.err;
     EXPECT_EQ(files_besides({"torus.json"}), 0u);
 }
+
+// Voxel quads from the command line: the safety net's output is a valid mesh of the right genus whose count
+// follows the requested one, and the stats say which method made it.
+TEST_F(Cli, MeshByVoxelQuadsIsValidAndSaysSo) {
+    write("torus.json", R"({"root": {"type": "torus", "major_radius": 1.0, "minor_radius": 0.4}})");
+    const CliRun r = run("mesh " + path("torus.json") + " --method voxel --quads 600 -o " + path("t.obj") + " --stats " + path("t.json"));
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    std::ifstream in(path("t.json"));
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["method"].get<std::string>(), "voxel");
+    EXPECT_TRUE(j["valid"].get<bool>());
+    EXPECT_EQ(j["genus"][0].get<int>(), 1);
+    EXPECT_GT(j["quads"].get<double>(), 0.5 * 600);
+    EXPECT_LT(j["quads"].get<double>(), 1.6 * 600);
+    EXPECT_EQ(run("check " + path("t.obj")).code, 0);
+    EXPECT_EQ(run("mesh " + path("torus.json") + " --method nonsense -o " + path("u.obj")).code, 2);
+    EXPECT_FALSE(fs::exists(path("u.obj")));
+}

@@ -24,6 +24,7 @@
 #include "rangequad/field/field_io.h"
 #include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/pipeline/pipeline.h"
+#include "rangequad/pipeline/quad_mesher.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/quad/bem_check.h"
@@ -101,6 +102,7 @@ struct MeshArgs {
     bool msh22 = false;
     bool uv = false;
     bool keep_invalid = false;
+    std::string method = "auto";
 };
 
 struct PreviewArgs {
@@ -458,21 +460,37 @@ int run_mesh(const MeshArgs& a) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
     }
-    const MeshedAtlas r = mesh_range_images(set, source.get(), o);
+    const MeshMethod method = parse_mesh_method(a.method);
+    const QuadMeshResult r = mesh_quads(set, source.get(), o, method);
     const MeshReport& rep = r.report;
-    const QuadExtractionStats& qs = r.quads.stats;
     if (!a.in.quiet) {
-        print_param_summary(r.parametrized);
-        std::printf("quads: %zu faces (%zu quads, %zu other), %zu vertices, %zu singular vertices, %zu boundary loops; "
-                    "%.1f%% of corners in [70, 110] deg\n",
-                    rep.faces, qs.quads, rep.faces - qs.quads, rep.vertices, rep.irregular_vertices, rep.boundary_loops,
-                    100.0 * rep.good_corner_fraction);
+        if (r.param) {
+            print_param_summary(r.param->parametrized);
+            const MeshReport& pr = r.param->report;
+            std::printf("param quads: %zu faces (%zu quads, %zu other), %zu vertices, %zu singular vertices, %zu boundary loops; %s\n",
+                        pr.faces, r.param->quads.stats.quads, pr.faces - r.param->quads.stats.quads, pr.vertices,
+                        pr.irregular_vertices, pr.boundary_loops, validity_summary(pr).c_str());
+        }
+        if (r.method_used == MeshMethod::Voxel) {
+            if (!r.fallback_reason.empty()) std::printf("fallback: %s: voxel quads instead\n", r.fallback_reason.c_str());
+            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu edges and %zu points split (touching parts kept apart), "
+                        "inside from %s\n",
+                        r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2], r.voxel.voxel_size, r.voxel.faces,
+                        r.voxel.split_edges, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity");
+        }
+        std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
+                    rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
+                    rep.irregular_vertices, rep.boundary_loops, 100.0 * rep.good_corner_fraction);
         std::printf("check: %s\n", validity_summary(rep).c_str());
     }
-    if (a.verbose)
-        std::printf("seconds: acquisition %.3f, atlas %.3f, field %.3f, param %.3f, quads %.3f, check %.3f\n", seconds_acquire,
-                    r.parametrized.seconds.atlas, r.parametrized.seconds.field, r.parametrized.seconds.param,
-                    r.parametrized.seconds.quads, r.seconds_check);
+    if (a.verbose) {
+        std::printf("seconds: acquisition %.3f", seconds_acquire);
+        if (r.param)
+            std::printf(", atlas %.3f, field %.3f, param %.3f, quads %.3f", r.param->parametrized.seconds.atlas,
+                        r.param->parametrized.seconds.field, r.param->parametrized.seconds.param, r.param->parametrized.seconds.quads);
+        if (r.method_used == MeshMethod::Voxel) std::printf(", voxel quads %.3f", r.seconds_voxel);
+        std::printf(", check %.3f\n", r.seconds_check);
+    }
     const bool valid = rep.validity.valid;
     if (!valid) {
         size_t shown = 0;
@@ -481,27 +499,44 @@ int run_mesh(const MeshArgs& a) {
             std::fprintf(stderr, "  %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(), pr.position.y(),
                          pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
         }
-        for (const auto& pr : r.quads.problems) {
-            if (shown++ >= 20) break;
-            std::fprintf(stderr, "  extraction: %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(),
-                         pr.position.y(), pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
-        }
+        if (r.param && r.method_used == MeshMethod::Parametrization)
+            for (const auto& pr : r.param->quads.problems) {
+                if (shown++ >= 20) break;
+                std::fprintf(stderr, "  extraction: %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(),
+                             pr.position.y(), pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
+            }
     }
     if (valid || a.keep_invalid) {
         PolyMeshWriteOptions wo;
         wo.triangulate = a.triangulate;
-        wo.write_uv = a.uv;
+        wo.write_uv = a.uv && r.method_used == MeshMethod::Parametrization;
         if (a.msh22) wo.msh_version = MshVersion::V22;
-        write_poly_mesh(r.quads.mesh, a.output, wo);
+        write_poly_mesh(r.mesh, a.output, wo);
         if (!a.in.quiet) std::printf("wrote %s%s\n", a.output.c_str(), valid ? "" : " (invalid: kept as asked)");
     } else {
         std::fprintf(stderr, "rangequad: the mesh is not valid (%s); nothing written (--keep-invalid writes it anyway)\n",
                      validity_summary(rep).c_str());
     }
     if (!a.stats.empty()) {
-        nlohmann::json j = param_stats_json(r.parametrized, seconds_acquire);
+        nlohmann::json j = r.param ? param_stats_json(r.param->parametrized, seconds_acquire) : nlohmann::json::object();
+        if (!r.param) j["seconds"]["acquisition"] = seconds_acquire;
         j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
-        j["quads"] = qs.quads;
+        j["method"] = to_string(r.method_used);
+        if (!r.fallback_reason.empty()) j["fallback_reason"] = r.fallback_reason;
+        j["quad_size"] = r.quad_size;
+        if (r.param) {
+            j["param_quads"] = {{"faces", r.param->report.faces}, {"quads", r.param->quads.stats.quads},
+                                {"valid", r.param->report.validity.valid}, {"validity", validity_summary(r.param->report)},
+                                {"boundary_loops", r.param->report.boundary_loops}};
+            j["seconds"]["quads"] = r.param->parametrized.seconds.quads;
+        }
+        if (r.method_used == MeshMethod::Voxel) {
+            j["voxel"] = {{"grid", {r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2]}}, {"faces", r.voxel.faces},
+                          {"split_edges", r.voxel.split_edges}, {"split_vertices", r.voxel.split_vertices},
+                          {"inside_from_distance", r.voxel.inside_from_distance}};
+            j["seconds"]["voxel_quads"] = r.seconds_voxel;
+        }
+        j["quads"] = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;
         j["faces"] = rep.faces;
         j["vertices"] = rep.vertices;
         j["valid"] = valid;
@@ -516,7 +551,6 @@ int run_mesh(const MeshArgs& a) {
         j["genus"] = genus;
         j["good_corner_fraction"] = rep.good_corner_fraction;
         j["self_intersecting_pairs"] = rep.self_intersecting_pairs;
-        j["seconds"]["quads"] = r.parametrized.seconds.quads;
         j["seconds"]["check"] = r.seconds_check;
         write_text_file(a.stats, j.dump(2) + "\n");
         if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
@@ -688,6 +722,10 @@ int main(int argc, char** argv) {
     mesh->add_flag("--uv", ma.uv, "Write per-vertex parametric coordinates (OBJ vt, PLY u v)");
     mesh->add_flag("--keep-invalid", ma.keep_invalid, "Write the mesh even when it fails validation (exit code stays 1)");
     mesh->add_flag("-v,--verbose", ma.verbose, "Print timings per stage");
+    mesh->add_option("--method", ma.method,
+                     "auto (the parametrization's quads; voxel quads where those are not valid), param (those only), "
+                     "voxel (voxel quads only: fast, grid-aligned)")
+        ->check(CLI::IsMember({"auto", "param", "voxel"}));
 
     std::string info_input;
     bool info_json = false;

@@ -56,8 +56,8 @@ struct ParamOptions {
     // Target edge length of the output quads in scene units; 0 derives it from target_quads.
     double quad_size = 0.0;
     // Approximate number of quads wanted: quad_size = sqrt(surface area / target_quads). Used when quad_size
-    // is 0; 0 as well means the default, 3000.
-    double target_quads = 0.0;
+    // is 0 (0 here too means 3000).
+    double target_quads = 3000.0;
     // Penalty weight omega of the cross-image consistency term, relative to the energy of a unit gradient
     // error over the same area (dimensionless; the result is insensitive to it over a decade).
     double omega = 300.0;

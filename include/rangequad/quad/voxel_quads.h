@@ -1,0 +1,59 @@
+#pragma once
+// Quads from a voxelization of the solid: the fallback mesher when the parametrization's quads cannot be
+// made valid (and `rangequad mesh --method voxel` on its own). Always a closed, 2-manifold, consistently
+// oriented pure-quad mesh, by construction rather than by luck:
+// 1. Inside / outside at the centre of every voxel of a grid of spacing voxel_size: the source's sign
+//    (signed_distance < 0) where it has a distance, else the parity of the hits in front of the point in
+//    each orthographic range image, by majority over the views (every hit along every ray is recorded).
+// 2. Faces: one quad per face between an inside and an outside voxel (the boundary of the union of inside
+//    cubes), counter-clockwise seen from the outside voxel.
+// 3. Manifold by splitting: where two inside voxels meet along an edge only (four faces around one grid
+//    edge), each voxel's two faces pair with each other (the inside is taken face-connected); around a grid
+//    point, faces linked through paired edges form cycles, and each cycle gets its own vertex. Every edge then
+//    has exactly two faces and every vertex one disk of them.
+// 4. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
+//    two voxels cross the surface (linear in the signed distance; midpoints without one: the dual-contouring
+//    placement of surface nets), then a few rounds of tangential smoothing, each followed by a move onto the
+//    surface (SceneSource::closest_point) where the source has a distance.
+// The genus is that of the face-connected voxel solid: features thinner than a voxel are lost or cut, and
+// sharp edges are only as sharp as the closest-point moves make them. Deterministic (independent of the
+// thread count).
+#include <cstddef>
+
+#include "rangequad/core/poly_mesh.h"
+#include "rangequad/core/range_image.h"
+#include "rangequad/scene/scene_source.h"
+
+namespace rangequad {
+
+struct VoxelQuadOptions {
+    // Grid spacing in scene units (> 0). The boundary of inside cubes has about 1.5 x area / voxel_size^2
+    // faces (the staircase of a surface at a random angle), so voxel_size = 1.22 x the quad size gives about
+    // the count of a parametrized mesh of that quad size.
+    double voxel_size = 0.0;
+    // Rounds of tangential smoothing (each followed by the move onto the surface); 0 = surface-nets positions.
+    int smoothing_rounds = 8;
+    // Move vertices onto the surface when the source has a distance.
+    bool snap_to_surface = true;
+    // Refuse grids with more voxels along an axis than this (InputError), rather than exhaust memory.
+    int max_voxels_per_axis = 1024;
+};
+
+struct VoxelQuadStats {
+    int grid[3] = {0, 0, 0};
+    double voxel_size = 0.0;
+    size_t inside_voxels = 0;
+    size_t faces = 0;
+    size_t split_edges = 0;     // grid edges with four faces, split into two
+    size_t split_vertices = 0;  // grid points that got more than one vertex
+    bool inside_from_distance = false;  // else from the range images' hit parity
+    double seconds = 0.0;
+};
+
+// `surface` may be null; then `images` must hold orthographic views (the inside test needs their hits).
+// Throws InputError for a non-positive voxel size, a grid over max_voxels_per_axis, or when neither a
+// distance nor orthographic views are available.
+PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface, const VoxelQuadOptions& options,
+                         VoxelQuadStats* stats = nullptr);
+
+}  // namespace rangequad
