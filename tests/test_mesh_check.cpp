@@ -420,3 +420,27 @@ TEST(MeshCheck, JsonReportHasStableKeys) {
     EXPECT_EQ(j["problems"][0]["kind"], "boundary_loop");
     EXPECT_EQ(j["problems"][0]["position"].size(), 3u);
 }
+
+// A flat grid in a tilted plane: its vertices are rounded off the plane by an ulp or so, which exact-looking
+// predicates with error bounds read as zeros; neighbours must still not count as touching. The same grid with
+// one vertex pushed through a neighbouring face does intersect.
+TEST(SelfIntersections, TiltedFlatGridHasNoneAndAFoldIsFound) {
+    const Eigen::Matrix3d rotation =
+        (Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()) * Eigen::AngleAxisd(0.25 * 3.14159265358979, Vec3::UnitZ())).toRotationMatrix();
+    const int n = 6;
+    PolyMesh grid;
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) grid.positions.push_back(rotation * Vec3(0.98909422 * i - 9.45, 1.9782 * j + 1.97, 8.61) );
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const uint32_t a = uint32_t(j * (n + 1) + i);
+            grid.add_face({a, a + 1, a + uint32_t(n) + 2, a + uint32_t(n) + 1});
+        }
+    EXPECT_TRUE(find_self_intersections(grid).empty());
+    EXPECT_TRUE(find_self_intersections_brute_force(grid).empty());
+    // Vertex (3, 3) moved across its neighbours' faces, within the plane: the faces around it overlap others.
+    PolyMesh folded = grid;
+    folded.positions[3 * (n + 1) + 3] = rotation * Vec3(0.98909422 * 4.6 - 9.45, 1.9782 * 3 + 1.97, 8.61);
+    EXPECT_FALSE(find_self_intersections(folded).empty());
+    EXPECT_EQ(find_self_intersections(folded), find_self_intersections_brute_force(folded));
+}

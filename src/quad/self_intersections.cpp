@@ -145,6 +145,23 @@ bool in_sector(const Vec2& u, const Vec2& v, const Vec2& d) {
     return su == side && sv == side;
 }
 
+// Every corner of each triangle within 1e-9 of the longest edge from the other's plane.
+bool nearly_coplanar(const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b) {
+    double longest = 0.0;
+    for (const auto* t : {&a, &b})
+        for (int k = 0; k < 3; ++k) longest = std::max(longest, ((*t)[size_t(k)] - (*t)[size_t((k + 1) % 3)]).norm());
+    const double tolerance = 1e-9 * longest;
+    auto near = [&](const std::array<Vec3, 3>& t, const std::array<Vec3, 3>& other) {
+        const Vec3 n = (t[1] - t[0]).cross(t[2] - t[0]);
+        const double len = n.norm();
+        if (!(len > 0.0)) return false;
+        for (const Vec3& x : other)
+            if (std::abs(n.dot(x - t[0])) > tolerance * len) return false;
+        return true;
+    };
+    return near(a, b) && near(b, a);
+}
+
 // Triangles a = (s, a1, a2) and b = (s, b1, b2) with the one vertex s in common: do they meet elsewhere?
 bool meet_beyond_shared_vertex(const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b, int sa, int sb) {
     const Vec3& s = a[sa];
@@ -155,7 +172,10 @@ bool meet_beyond_shared_vertex(const std::array<Vec3, 3>& a, const std::array<Ve
     const int b1_a = orient3d(a[0], a[1], a[2], b1), b2_a = orient3d(a[0], a[1], a[2], b2);
     // a1 and a2 strictly on one side of b's plane: a touches that plane only at s (and likewise for b).
     if ((a1_b == a2_b && a1_b != 0) || (b1_a == b2_a && b1_a != 0)) return false;
-    const bool coplanar = a1_b == 0 && a2_b == 0;
+    // Coplanar: exactly, or so nearly (1e-9 of the size, far below any mesh's meaning) that the signs above
+    // are rounding noise. Neighbours in a flat region (computed positions, not exactly coplanar) are then
+    // judged by their sectors, not by segments grazing the other plane, which would report them touching.
+    const bool coplanar = (a1_b == 0 && a2_b == 0) || nearly_coplanar(a, b);
     if (coplanar) {
         // Near s each triangle is its sector: they meet beyond s iff the sectors share a direction.
         const Projection proj(a);
@@ -281,7 +301,8 @@ bool triangles_intersect(const std::array<Vec3, 3>& a, const std::array<Vec3, 3>
     if (sb[0] == sb[1] && sb[1] == sb[2] && sb[0] != 0) return false;
     for (int i = 0; i < 3; ++i) sa[i] = orient3d(b[0], b[1], b[2], a[i]);
     if (sa[0] == sa[1] && sa[1] == sa[2] && sa[0] != 0) return false;
-    if (sb[0] == 0 && sb[1] == 0 && sb[2] == 0) return coplanar_triangles_intersect(a, b);
+    // Coplanar, or so nearly that every orientation below would be rounding noise read as "touching".
+    if ((sb[0] == 0 && sb[1] == 0 && sb[2] == 0) || nearly_coplanar(a, b)) return coplanar_triangles_intersect(a, b);
     // Not coplanar: the intersection, if any, is a segment whose ends lie on edges of a or b.
     for (int i = 0; i < 3; ++i) {
         const int j = (i + 1) % 3;

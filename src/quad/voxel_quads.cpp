@@ -15,6 +15,7 @@
 
 #include "rangequad/core/error.h"
 #include "rangequad/core/union_find.h"
+#include "rangequad/quad/self_intersections.h"
 
 namespace rangequad {
 namespace {
@@ -230,6 +231,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     }
     for (const auto& [point, n] : copies) st.split_vertices += n > 1;
     for (size_t v = 0; v < mesh.positions.size(); ++v) mesh.positions[v] /= weight[v];
+    const std::vector<Vec3> nets = mesh.positions;  // surface nets: each vertex inside its dual cell
 
     // 5. Smoothing along the surface, then onto it.
     const bool snap = options.snap_to_surface && from_distance;
@@ -280,6 +282,33 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
             project(next);
             mesh.positions.swap(next);
         }
+    }
+    // 6. Where the moves made faces cross (closest points of neighbours collapse onto a sharp edge, thin
+    // walls), the vertices of the faces involved go back to their surface-nets places, which lie in their
+    // own cells and do not cross.
+    if (options.untangle) {
+        std::vector<uint8_t> reverted(mesh.positions.size(), 0);
+        for (int round = 0; round < 10; ++round) {
+            const auto pairs = find_self_intersections(mesh);
+            if (pairs.empty()) break;
+            for (const auto& [f, g] : pairs)
+                for (uint32_t face : {f, g})
+                    for (int c = 0; c < 4; ++c) {
+                        const uint32_t v = mesh.face(face)[c];
+                        if (round > 0 || !reverted[v]) mesh.positions[v] = nets[v];
+                        reverted[v] = 1;
+                    }
+            if (round > 0) {
+                // Their neighbours too: the crossing partner may be a face none of whose corners moved.
+                for (size_t f = 0; f < mesh.face_count(); ++f) {
+                    bool touches = false;
+                    for (int c = 0; c < 4; ++c) touches |= reverted[mesh.face(f)[c]] != 0;
+                    if (touches)
+                        for (int c = 0; c < 4; ++c) mesh.positions[mesh.face(f)[c]] = nets[mesh.face(f)[c]];
+                }
+            }
+        }
+        for (uint8_t r : reverted) st.unsnapped_vertices += r;
     }
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = st;

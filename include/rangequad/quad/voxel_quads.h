@@ -14,7 +14,9 @@
 // 4. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
 //    two voxels cross the surface (linear in the signed distance; midpoints without one: the dual-contouring
 //    placement of surface nets), then a few rounds of tangential smoothing, each followed by a move onto the
-//    surface (SceneSource::closest_point) where the source has a distance.
+//    surface (SceneSource::closest_point) where the source has a distance. Where faces cross after that
+//    (neighbours collapsing onto a sharp edge, thin walls), their vertices go back to the surface-nets
+//    places, inside their own cells.
 // The genus is that of the face-connected voxel solid: features thinner than a voxel are lost or cut, and
 // sharp edges are only as sharp as the closest-point moves make them. Deterministic (independent of the
 // thread count).
@@ -35,6 +37,8 @@ struct VoxelQuadOptions {
     int smoothing_rounds = 8;
     // Move vertices onto the surface when the source has a distance.
     bool snap_to_surface = true;
+    // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
+    bool untangle = true;
     // Refuse grids with more voxels along an axis than this (InputError), rather than exhaust memory.
     int max_voxels_per_axis = 1024;
 };
@@ -46,6 +50,7 @@ struct VoxelQuadStats {
     size_t faces = 0;
     size_t split_edges = 0;     // grid edges with four faces, split into two
     size_t split_vertices = 0;  // grid points that got more than one vertex
+    size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
     bool inside_from_distance = false;  // else from the range images' hit parity
     double seconds = 0.0;
 };
