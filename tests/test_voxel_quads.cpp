@@ -55,9 +55,9 @@ TEST(VoxelQuads, SphereTorusAndHollowSphereAreValidWithTheirGenus) {
     }
 }
 
-// Two cubes meeting along one edge only: four faces around each grid edge of the contact. The inside is
-// face-connected, so the result is two closed cubes (split along the edge), not one non-manifold surface.
-TEST(VoxelQuads, CubesTouchingAlongAnEdgeBecomeTwoManifoldSolids) {
+// Two cubes meeting along one edge only: four faces would meet on each grid edge of the contact. A voxel
+// beside the contact joins the inside, so the touching parts become one solid (their union), manifold.
+TEST(VoxelQuads, CubesTouchingAlongAnEdgeBecomeOneManifoldSolid) {
     CsgSource src(make_union({make_transform(make_box(Vec3(1, 1, 1)), translation(Vec3(0.5, 0.5, 0.5))),
                               make_transform(make_box(Vec3(1, 1, 1)), translation(Vec3(1.5, 1.5, 0.5)))}),
                   "two cubes");
@@ -67,12 +67,33 @@ TEST(VoxelQuads, CubesTouchingAlongAnEdgeBecomeTwoManifoldSolids) {
     VoxelQuadStats st;
     const PolyMesh m = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
     const MeshReport r = check(m);
-    EXPECT_EQ(st.split_edges, 4u);  // the shared edge is 1 long: 4 grid edges
+    EXPECT_EQ(st.filled_voxels, 4u);  // the shared edge is 1 long: 4 grid edges, one voxel each
+    EXPECT_EQ(st.inside_voxels, 2u * 64u + 4u);
     EXPECT_EQ(r.non_manifold_edges, 0u);
     EXPECT_EQ(r.non_manifold_vertices, 0u);
     EXPECT_EQ(r.boundary_edges, 0u);
+    EXPECT_EQ(genera(r), (std::vector<int>{0}));
+}
+
+// Two cubes meeting at one corner only: the grid point there gets two vertices (two cones), so the mesh is
+// two closed manifold cubes.
+TEST(VoxelQuads, CubesTouchingAtACornerStayTwoManifoldSolids) {
+    CsgSource src(make_union({make_transform(make_box(Vec3(1, 1, 1)), translation(Vec3(0.5, 0.5, 0.5))),
+                              make_transform(make_box(Vec3(1, 1, 1)), translation(Vec3(1.5, 1.5, 1.5)))}),
+                  "two cubes");
+    VoxelQuadOptions o;
+    o.voxel_size = 0.25;
+    o.smoothing_rounds = 0;
+    o.snap_to_surface = false;
+    VoxelQuadStats st;
+    const PolyMesh m = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
+    const MeshReport r = check(m);
+    EXPECT_EQ(st.filled_voxels, 0u);
+    EXPECT_EQ(st.split_vertices, 1u);
+    EXPECT_EQ(r.non_manifold_edges, 0u);
+    EXPECT_EQ(r.non_manifold_vertices, 0u);
     EXPECT_EQ(genera(r), (std::vector<int>{0, 0}));
-    EXPECT_EQ(m.face_count(), 2u * 6u * 16u);  // each cube 6 faces of 4 x 4
+    EXPECT_EQ(m.face_count(), 2u * 6u * 16u);
 }
 
 // Without a distance, the inside test is the parity of the range images' hits; positions stay where the

@@ -136,6 +136,39 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         for (int j = 0; j < g.n[1]; ++j)
             for (int i = 0; i < g.n[0]; ++i)
                 if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1) inside[g.voxel(i, j, k)] = 0;
+    // Two inside voxels meeting along an edge only (the other two around it outside) would put four faces
+    // on that edge. The outside voxel nearer the surface of the two joins the inside, so the solids that
+    // touch there become one (the union of touching parts); repeated until no such edge is left (the
+    // inside only grows, so this ends). After it every grid edge has 0 or 2 faces.
+    auto fill_edge_contacts = [&] {
+        size_t filled = 0;
+        for (int axis = 0; axis < 3; ++axis) {
+            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+            int idx[3];
+            for (idx[2] = 0; idx[2] < g.n[2]; ++idx[2])
+                for (idx[1] = 0; idx[1] < g.n[1]; ++idx[1])
+                    for (idx[0] = 0; idx[0] < g.n[0]; ++idx[0]) {
+                        // The four voxels around the edge through corner idx + (0, 1, 1) in (axis, a1, a2).
+                        if (idx[a1] + 1 >= g.n[a1] || idx[a2] + 1 >= g.n[a2]) continue;
+                        size_t v[4];
+                        for (int q = 0; q < 4; ++q) {
+                            int c[3] = {idx[0], idx[1], idx[2]};
+                            c[a1] += (q == 1 || q == 2);
+                            c[a2] += (q >= 2);
+                            v[q] = g.voxel(c[0], c[1], c[2]);
+                        }
+                        // Around the edge in order: v0 (0,0), v1 (1,0), v2 (1,1), v3 (0,1).
+                        const bool diagonal = inside[v[0]] == inside[v[2]] && inside[v[1]] == inside[v[3]] && inside[v[0]] != inside[v[1]];
+                        if (!diagonal) continue;
+                        size_t x = inside[v[0]] ? v[1] : v[0], y = inside[v[0]] ? v[3] : v[2];
+                        if (from_distance && distance[y] < distance[x]) std::swap(x, y);
+                        inside[x] = 1;
+                        ++filled;
+                    }
+        }
+        return filled;
+    };
+    for (size_t filled = fill_edge_contacts(); filled > 0; filled = fill_edge_contacts()) st.filled_voxels += filled;
     for (uint8_t x : inside) st.inside_voxels += x;
 
     // 2. Boundary faces, in a fixed order (axis, then voxel order).
@@ -176,7 +209,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     }
     st.faces = faces.size();
 
-    // 3. Pair the faces around every grid edge; split the edges with four.
+    // 3. Pair the two faces around every grid edge.
     const uint64_t stride_y = uint64_t(g.n[0] + 1);
     auto edge_key = [&](uint64_t p, uint64_t q) {
         const uint64_t lo = std::min(p, q), d = std::max(p, q) - lo;
@@ -187,24 +220,12 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     for (size_t f = 0; f < faces.size(); ++f)
         for (int s = 0; s < 4; ++s) around[edge_key(faces[f].corner[size_t(s)], faces[f].corner[size_t((s + 1) % 4)])].push_back(uint32_t(4 * f + size_t(s)));
     UnionFind corners(4 * faces.size());
-    auto link = [&](uint32_t use_a, uint32_t use_b) {
-        // Side s of a face runs from its corner s to s + 1; the twin runs the other way.
-        const uint32_t fa = use_a / 4, sa = use_a % 4, fb = use_b / 4, sb = use_b % 4;
+    for (const auto& [key, uses] : around) {
+        if (uses.size() != 2) throw std::logic_error("voxel_quad_mesh: a grid edge with " + std::to_string(uses.size()) + " faces");
+        // Side s of a face runs from its corner s to s + 1; its twin runs the other way.
+        const uint32_t fa = uses[0] / 4, sa = uses[0] % 4, fb = uses[1] / 4, sb = uses[1] % 4;
         corners.unite(4 * fa + sa, 4 * fb + (sb + 1) % 4);
         corners.unite(4 * fa + (sa + 1) % 4, 4 * fb + sb);
-    };
-    // Deterministic order of the pairing does not matter (union-find), only which uses pair.
-    for (const auto& [key, uses] : around) {
-        if (uses.size() == 2) {
-            link(uses[0], uses[1]);
-        } else if (uses.size() == 4) {
-            ++st.split_edges;
-            for (size_t x = 0; x < 4; ++x)
-                for (size_t y = x + 1; y < 4; ++y)
-                    if (faces[uses[x] / 4].inside_voxel == faces[uses[y] / 4].inside_voxel) link(uses[x], uses[y]);
-        } else {
-            throw std::logic_error("voxel_quad_mesh: a grid edge with " + std::to_string(uses.size()) + " faces");
-        }
     }
 
     // 4. One vertex per cycle of corners around a grid point, numbered in face order.

@@ -7,10 +7,11 @@
 //    each orthographic range image, by majority over the views (every hit along every ray is recorded).
 // 2. Faces: one quad per face between an inside and an outside voxel (the boundary of the union of inside
 //    cubes), counter-clockwise seen from the outside voxel.
-// 3. Manifold by splitting: where two inside voxels meet along an edge only (four faces around one grid
-//    edge), each voxel's two faces pair with each other (the inside is taken face-connected); around a grid
-//    point, faces linked through paired edges form cycles, and each cycle gets its own vertex. Every edge then
-//    has exactly two faces and every vertex one disk of them.
+// 3. Manifold by construction: where two inside voxels meet along an edge only (which would put four faces
+//    on one grid edge), the outside voxel nearer the surface beside them joins the inside, so parts that
+//    touch become one solid (their union); then every grid edge has two faces. Around a grid point, faces
+//    linked through their shared edges form cycles (two cones meeting at a point make two), and each cycle
+//    gets its own vertex: every vertex has one disk of faces.
 // 4. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
 //    two voxels cross the surface (linear in the signed distance; midpoints without one: the dual-contouring
 //    placement of surface nets), then a few rounds of tangential smoothing, each followed by a move onto the
@@ -48,7 +49,7 @@ struct VoxelQuadStats {
     double voxel_size = 0.0;
     size_t inside_voxels = 0;
     size_t faces = 0;
-    size_t split_edges = 0;     // grid edges with four faces, split into two
+    size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
     bool inside_from_distance = false;  // else from the range images' hit parity
