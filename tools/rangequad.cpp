@@ -103,6 +103,7 @@ struct MeshArgs {
     bool uv = false;
     bool keep_invalid = false;
     std::string method = "auto";
+    size_t max_param_samples = 150000;
 };
 
 struct PreviewArgs {
@@ -461,6 +462,7 @@ int run_mesh(const MeshArgs& a) {
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
     }
     const MeshMethod method = parse_mesh_method(a.method);
+    if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
     const QuadMeshResult r = mesh_quads(set, source.get(), o, method);
     const MeshReport& rep = r.report;
     if (!a.in.quiet) {
@@ -726,6 +728,9 @@ int main(int argc, char** argv) {
                      "auto (the parametrization's quads; voxel quads where those are not valid), param (those only), "
                      "voxel (voxel quads only: fast, grid-aligned)")
         ->check(CLI::IsMember({"auto", "param", "voxel"}));
+    mesh->add_option("--max-param-samples", ma.max_param_samples,
+                     "auto: above this many range-image samples, skip the parametrization (minutes of solve) for voxel "
+                     "quads (default 150000; 0: no limit)");
 
     std::string info_input;
     bool info_json = false;

@@ -1,6 +1,9 @@
 #include "rangequad/pipeline/pipeline.h"
 
 #include <chrono>
+#include <string>
+
+#include "rangequad/core/error.h"
 
 namespace rangequad {
 
@@ -20,6 +23,10 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
         if (options.progress) options.progress(name);
     };
     ParametrizedAtlas out;
+    if (options.max_param_samples > 0 && set.sample_count() > options.max_param_samples)
+        throw SolverError("the range images have " + std::to_string(set.sample_count()) + " samples, above the " +
+                          std::to_string(options.max_param_samples) +
+                          " the parametrization takes in reasonable time (--max-param-samples; fewer quads or a lower --resolution reduce it)");
     stage("atlas");
     out.seconds.atlas = timed([&] { out.atlas = build_atlas(set, options.atlas); });
     stage("field");

@@ -20,6 +20,11 @@ struct PipelineOptions {
     ParamOptions param;
     QuadExtractionOptions quads;
     MeshCheckOptions check;
+    // Above this many range-image samples (hits; the atlas makes somewhat fewer triangles) the
+    // parametrization is not attempted (SolverError before the atlas): its solve grows faster than linearly
+    // (see README, Performance) and would run for many minutes. 0 = no limit. mesh_quads in Auto mode then
+    // makes voxel quads instead.
+    size_t max_param_samples = 0;
     // Called from the calling thread before each stage with its name ("atlas", "field", "param", ...).
     std::function<void(const std::string&)> progress;
 };
