@@ -238,6 +238,14 @@ TEST_F(Cli, MeshByVoxelQuadsIsValidAndSaysSo) {
     EXPECT_GT(j["quads"].get<double>(), 0.5 * 600);
     EXPECT_LT(j["quads"].get<double>(), 1.6 * 600);
     EXPECT_EQ(run("check " + path("t.obj")).code, 0);
+    // A picture of it: a PNG of three 120 px views side by side.
+    ASSERT_EQ(run("preview " + path("t.obj") + " --tile 120 -o " + path("t.png")).code, 0);
+    std::ifstream png(path("t.png"), std::ios::binary);
+    unsigned char header[24] = {};
+    png.read(reinterpret_cast<char*>(header), 24);
+    EXPECT_EQ(header[1], 'P');
+    EXPECT_EQ((header[16] << 24) | (header[17] << 16) | (header[18] << 8) | header[19], 360);  // width
+    EXPECT_EQ((header[20] << 24) | (header[21] << 16) | (header[22] << 8) | header[23], 120);  // height
     EXPECT_EQ(run("mesh " + path("torus.json") + " --method nonsense -o " + path("u.obj")).code, 2);
     EXPECT_FALSE(fs::exists(path("u.obj")));
 }

@@ -25,6 +25,7 @@
 #include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/pipeline/pipeline.h"
 #include "rangequad/pipeline/quad_mesher.h"
+#include "rangequad/io/mesh_preview.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/quad/bem_check.h"
@@ -111,7 +112,9 @@ struct PreviewArgs {
     std::string output;
     std::string shading = "normal";
     int tile = 160;
+    bool tile_set = false;
     int layers = 4;
+    int views = 3;
 };
 
 void require_output_folder(const std::string& path) {
@@ -607,6 +610,14 @@ int run_info(const std::string& input, bool as_json) {
 
 int run_preview(const PreviewArgs& a) {
     require_output_folder(a.output);
+    if (!is_range_image_path(a.input) && is_poly_mesh_input_path(a.input)) {
+        MeshPreviewOptions o;
+        o.tile_size = a.tile_set ? a.tile : 480;
+        o.views = a.views;
+        write_mesh_preview_png(read_poly_mesh(a.input), a.output, o);
+        std::printf("wrote %s\n", a.output.c_str());
+        return 0;
+    }
     const RangeImageSet set = read_range_images(a.input);
     PreviewOptions o;
     o.shading = a.shading == "depth" ? PreviewShading::Depth : PreviewShading::Normal;
@@ -739,12 +750,15 @@ int main(int argc, char** argv) {
     info->add_flag("--json", info_json, "Print JSON instead of a table");
 
     PreviewArgs pa;
-    CLI::App* preview = app.add_subcommand("preview", "Write a PNG contact sheet of range images (with a checkerboard of "
-                                                          "their parametric coordinates where the files have them)");
-    preview->add_option("input", pa.input, "Range images (.exr, .pfm, list file or folder)")->required();
+    CLI::App* preview = app.add_subcommand("preview", "Write a PNG: a contact sheet of range images (with a checkerboard of "
+                                                          "their parametric coordinates where the files have them), or a "
+                                                          "shaded picture of a mesh with its edges and irregular vertices");
+    preview->add_option("input", pa.input, "Range images (.exr, .pfm, list file or folder) or a mesh (.obj .ply .off .stl .msh)")->required();
     preview->add_option("-o,--output", pa.output, "Output .png")->required();
     preview->add_option("--shading", pa.shading, "normal or depth")->check(CLI::IsMember({"normal", "depth"}));
-    preview->add_option("--tile", pa.tile, "Tile size in pixels")->check(CLI::Range(16, 4096));
+    preview->add_option("--tile", pa.tile, "Tile size in pixels (default 160, meshes 480)")->check(CLI::Range(16, 4096))
+        ->each([&](const std::string&) { pa.tile_set = true; });
+    preview->add_option("--views", pa.views, "Meshes: directions drawn side by side (1-4, default 3)")->check(CLI::Range(1, 4));
     preview->add_option("--layers", pa.layers, "Layers shown per view (0: all)")->check(CLI::NonNegativeNumber);
 
     CheckArgs ca;
