@@ -1,5 +1,7 @@
 // rangequad command line: parses, calls the library, reports. Exit codes: 0 success, 2 bad input or usage,
 // 1 internal failure.
+#include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +24,8 @@
 #include "rangequad/field/field_io.h"
 #include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/pipeline/pipeline.h"
+#include "rangequad/pipeline/quad_mesher.h"
+#include "rangequad/io/mesh_preview.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/quad/bem_check.h"
@@ -100,6 +104,8 @@ struct MeshArgs {
     bool msh22 = false;
     bool uv = false;
     bool keep_invalid = false;
+    std::string method = "auto";
+    size_t max_param_samples = 150000;
     bool no_repair = false;
 };
 
@@ -108,7 +114,9 @@ struct PreviewArgs {
     std::string output;
     std::string shading = "normal";
     int tile = 160;
+    bool tile_set = false;
     int layers = 4;
+    int views = 3;
 };
 
 void require_output_folder(const std::string& path) {
@@ -139,7 +147,7 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
                     "Scene .json, OpenSCAD .csg/.scad, .vdb grid, mesh (.obj .ply .stl .off), or range images (.exr .pfm, list, folder); "
                     "omitted: the built-in default scene");
     cmd->add_option("--views", a.views, "Number of orthographic views (26: cube directions)")->check(CLI::Range(1, 10000));
-    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200)")
+    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200; param and mesh: chosen from the quad size, 4 pixels per quad edge)")
         ->check(CLI::Range(2, 16384));
     cmd->add_option("--margin", a.margin, "Border around the bounds, relative to the longest side (default 0.05)")
         ->check(CLI::Range(0.0, 10.0));
@@ -189,7 +197,18 @@ AtlasOptions atlas_options(const AtlasArgs& a) {
 }
 
 // Renders the input scene, or reads the input range images.
-RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr) {
+// What the output quads should be, for choosing the resolution when neither --resolution nor the scene file
+// sets it: quad size in scene units, or a count (0: the parametrization's default count).
+struct QuadTarget {
+    double quad_size = 0.0;
+    double quads = 0.0;
+};
+
+// Pixels per quad edge when the resolution is chosen for the quads: the parametrization refuses below 3.
+constexpr double kAutoPixelsPerQuad = 4.0;
+
+RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
+                                  const QuadTarget* auto_resolution = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
@@ -216,6 +235,18 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     ao.max_hits_per_pixel = a.max_hits;
     if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
     if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());
+    if (auto_resolution && !a.resolution && !scene.acquisition.resolution) {
+        // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
+        AcquisitionOptions probe = ao;
+        probe.resolution = 64;
+        const double area = estimate_surface_area(acquire_range_images(*scene.source, probe));
+        const double quads = auto_resolution->quads > 0.0 ? auto_resolution->quads : ParamOptions{}.target_quads;
+        const double h = auto_resolution->quad_size > 0.0 ? auto_resolution->quad_size : std::sqrt(area / quads);
+        ao.resolution = std::clamp(resolution_for_pixel_spacing(scene.source->bounds(), h / kAutoPixelsPerQuad, ao.margin), 32, 512);
+        if (!a.quiet)
+            std::printf("resolution: %d px across, for quads of size %.4g (%.4g units of area, about %.0f quads; --resolution sets it)\n",
+                        ao.resolution, h, area, area / (h * h));
+    }
     if (!a.quiet && isatty(fileno(stderr))) {
         ao.progress = [](int done, int all) {
             std::fprintf(stderr, "\rrendering views %d/%d", done, all);
@@ -386,7 +417,8 @@ int run_param(const ParamArgs& a) {
     if (!a.output.empty()) require_output_folder(a.output);
     if (!a.stats.empty()) require_output_folder(a.stats);
     const auto start = std::chrono::steady_clock::now();
-    RangeImageSet set = obtain_range_images(a.in);
+    const QuadTarget target{a.quad_size, a.quads};
+    RangeImageSet set = obtain_range_images(a.in, nullptr, &target);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
     o.param.omega = a.omega;
@@ -456,10 +488,9 @@ int run_mesh(const MeshArgs& a) {
     if (!a.stats.empty()) require_output_folder(a.stats);
     const auto start = std::chrono::steady_clock::now();
     InputArgs in = a.in;
-    // Quads need about 3 pixels each: the default resolution is chosen for the default quad count.
-    if (!in.resolution && (in.input.empty() || !is_range_image_path(in.input))) in.resolution = 128;
     std::unique_ptr<SceneSource> source;
-    const RangeImageSet set = obtain_range_images(in, &source);
+    const QuadTarget target{a.quad_size, a.quads};
+    const RangeImageSet set = obtain_range_images(in, &source, &target);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
     o.quads.write_uv = a.uv;
@@ -468,23 +499,40 @@ int run_mesh(const MeshArgs& a) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
     }
-    const MeshedAtlas r = mesh_range_images(set, source.get(), o);
+    const MeshMethod method = parse_mesh_method(a.method);
+    if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
+    const QuadMeshResult r = mesh_quads(set, source.get(), o, method);
     const MeshReport& rep = r.report;
-    const QuadExtractionStats& qs = r.quads.stats;
     if (!a.in.quiet) {
-        print_param_summary(r.parametrized);
-        const size_t quads = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;
-        std::printf("quads: %zu faces (%zu quads, %zu other), %zu vertices, %zu singular vertices, %zu boundary loops; "
-                    "%.1f%% of corners in [70, 110] deg\n",
-                    rep.faces, quads, rep.faces - quads, rep.vertices, rep.irregular_vertices, rep.boundary_loops,
-                    100.0 * rep.good_corner_fraction);
+        if (r.param) {
+            print_param_summary(r.param->parametrized);
+            const MeshReport& pr = r.param->report;
+            const size_t quads = pr.faces_by_size.count(4) ? pr.faces_by_size.at(4) : 0;
+            std::printf("param quads: %zu faces (%zu quads, %zu other), %zu vertices, %zu singular vertices, %zu boundary loops; %s\n",
+                        pr.faces, quads, pr.faces - quads, pr.vertices, pr.irregular_vertices, pr.boundary_loops,
+                        validity_summary(pr).c_str());
+        }
+        if (r.method_used == MeshMethod::Voxel) {
+            if (!r.fallback_reason.empty()) std::printf("fallback: %s: voxel quads instead\n", r.fallback_reason.c_str());
+            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels filled to join parts touching along an edge, %zu points split, "
+                        "inside from %s, %zu vertices kept off the surface where faces crossed\n",
+                        r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2], r.voxel.voxel_size, r.voxel.faces,
+                        r.voxel.filled_voxels, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
+        }
+        std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
+                    rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
+                    rep.irregular_vertices, rep.boundary_loops, 100.0 * rep.good_corner_fraction);
         std::printf("check: %s\n", validity_summary(rep).c_str());
     }
     if (a.verbose) {
-        if (!a.no_repair) std::printf("repair: %s\n", repair_summary(r.repair).c_str());
-        std::printf("seconds: acquisition %.3f, atlas %.3f, field %.3f, param %.3f, quads %.3f, repair %.3f, check %.3f\n",
-                    seconds_acquire, r.parametrized.seconds.atlas, r.parametrized.seconds.field, r.parametrized.seconds.param,
-                    r.parametrized.seconds.quads, r.seconds_repair, r.seconds_check);
+        if (r.param && !a.no_repair) std::printf("repair: %s\n", repair_summary(r.param->repair).c_str());
+        std::printf("seconds: acquisition %.3f", seconds_acquire);
+        if (r.param)
+            std::printf(", atlas %.3f, field %.3f, param %.3f, quads %.3f", r.param->parametrized.seconds.atlas,
+                        r.param->parametrized.seconds.field, r.param->parametrized.seconds.param, r.param->parametrized.seconds.quads);
+        if (r.param && !a.no_repair) std::printf(", repair %.3f", r.param->seconds_repair);
+        if (r.method_used == MeshMethod::Voxel) std::printf(", voxel quads %.3f", r.seconds_voxel);
+        std::printf(", check %.3f\n", r.seconds_check);
     }
     const bool valid = rep.validity.valid;
     if (!valid) {
@@ -494,28 +542,47 @@ int run_mesh(const MeshArgs& a) {
             std::fprintf(stderr, "  %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(), pr.position.y(),
                          pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
         }
-        for (const auto& pr : r.quads.problems) {
-            if (shown++ >= 20) break;
-            std::fprintf(stderr, "  extraction: %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(),
-                         pr.position.y(), pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
-        }
+        if (r.param && r.method_used == MeshMethod::Parametrization)
+            for (const auto& pr : r.param->quads.problems) {
+                if (shown++ >= 20) break;
+                std::fprintf(stderr, "  extraction: %s at (%.6g, %.6g, %.6g)%s%s\n", pr.kind.c_str(), pr.position.x(),
+                             pr.position.y(), pr.position.z(), pr.detail.empty() ? "" : ": ", pr.detail.c_str());
+            }
     }
     if (valid || a.keep_invalid) {
         PolyMeshWriteOptions wo;
         wo.triangulate = a.triangulate;
-        wo.write_uv = a.uv;
+        wo.write_uv = a.uv && r.method_used == MeshMethod::Parametrization;
         if (a.msh22) wo.msh_version = MshVersion::V22;
-        write_poly_mesh(r.quads.mesh, a.output, wo);
+        write_poly_mesh(r.mesh, a.output, wo);
         if (!a.in.quiet) std::printf("wrote %s%s\n", a.output.c_str(), valid ? "" : " (invalid: kept as asked)");
     } else {
         std::fprintf(stderr, "rangequad: the mesh is not valid (%s); nothing written (--keep-invalid writes it anyway)\n",
                      validity_summary(rep).c_str());
     }
     if (!a.stats.empty()) {
-        nlohmann::json j = param_stats_json(r.parametrized, seconds_acquire);
+        nlohmann::json j = r.param ? param_stats_json(r.param->parametrized, seconds_acquire) : nlohmann::json::object();
+        if (!r.param) j["seconds"]["acquisition"] = seconds_acquire;
         j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
+        j["method"] = to_string(r.method_used);
+        if (!r.fallback_reason.empty()) j["fallback_reason"] = r.fallback_reason;
+        j["quad_size"] = r.quad_size;
+        if (r.param) {
+            const MeshReport& pr = r.param->report;
+            j["param_quads"] = {{"faces", pr.faces}, {"quads", pr.faces_by_size.count(4) ? pr.faces_by_size.at(4) : 0},
+                                {"extracted_quads", r.param->quads.stats.quads},
+                                {"valid", r.param->report.validity.valid}, {"validity", validity_summary(r.param->report)},
+                                {"boundary_loops", r.param->report.boundary_loops}};
+            j["seconds"]["quads"] = r.param->parametrized.seconds.quads;
+            j["seconds"]["repair"] = r.param->seconds_repair;
+        }
+        if (r.method_used == MeshMethod::Voxel) {
+            j["voxel"] = {{"grid", {r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2]}}, {"faces", r.voxel.faces},
+                          {"filled_voxels", r.voxel.filled_voxels}, {"split_vertices", r.voxel.split_vertices},
+                          {"inside_from_distance", r.voxel.inside_from_distance}};
+            j["seconds"]["voxel_quads"] = r.seconds_voxel;
+        }
         j["quads"] = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;
-        j["extracted_quads"] = qs.quads;
         j["faces"] = rep.faces;
         j["vertices"] = rep.vertices;
         j["valid"] = valid;
@@ -530,9 +597,7 @@ int run_mesh(const MeshArgs& a) {
         j["genus"] = genus;
         j["good_corner_fraction"] = rep.good_corner_fraction;
         j["self_intersecting_pairs"] = rep.self_intersecting_pairs;
-        j["repair"] = a.no_repair ? nlohmann::json(nullptr) : repair_json(r.repair);
-        j["seconds"]["quads"] = r.parametrized.seconds.quads;
-        j["seconds"]["repair"] = r.seconds_repair;
+        j["repair"] = r.param && !a.no_repair ? repair_json(r.param->repair) : nlohmann::json(nullptr);
         j["seconds"]["check"] = r.seconds_check;
         write_text_file(a.stats, j.dump(2) + "\n");
         if (!a.in.quiet) std::printf("wrote %s\n", a.stats.c_str());
@@ -587,6 +652,14 @@ int run_info(const std::string& input, bool as_json) {
 
 int run_preview(const PreviewArgs& a) {
     require_output_folder(a.output);
+    if (!is_range_image_path(a.input) && is_poly_mesh_input_path(a.input)) {
+        MeshPreviewOptions o;
+        o.tile_size = a.tile_set ? a.tile : 480;
+        o.views = a.views;
+        write_mesh_preview_png(read_poly_mesh(a.input), a.output, o);
+        std::printf("wrote %s\n", a.output.c_str());
+        return 0;
+    }
     const RangeImageSet set = read_range_images(a.input);
     PreviewOptions o;
     o.shading = a.shading == "depth" ? PreviewShading::Depth : PreviewShading::Normal;
@@ -705,6 +778,13 @@ int main(int argc, char** argv) {
     mesh->add_flag("--keep-invalid", ma.keep_invalid, "Write the mesh even when it fails validation (exit code stays 1)");
     mesh->add_flag("--no-repair", ma.no_repair, "Skip the repair of extraction's defects (small holes, odd faces) before the check");
     mesh->add_flag("-v,--verbose", ma.verbose, "Print timings per stage");
+    mesh->add_option("--method", ma.method,
+                     "auto (the parametrization's quads; voxel quads where those are not valid), param (those only), "
+                     "voxel (voxel quads only: fast, grid-aligned)")
+        ->check(CLI::IsMember({"auto", "param", "voxel"}));
+    mesh->add_option("--max-param-samples", ma.max_param_samples,
+                     "auto: above this many range-image samples, skip the parametrization (minutes of solve) for voxel "
+                     "quads (default 150000; 0: no limit)");
 
     std::string info_input;
     bool info_json = false;
@@ -713,12 +793,15 @@ int main(int argc, char** argv) {
     info->add_flag("--json", info_json, "Print JSON instead of a table");
 
     PreviewArgs pa;
-    CLI::App* preview = app.add_subcommand("preview", "Write a PNG contact sheet of range images (with a checkerboard of "
-                                                          "their parametric coordinates where the files have them)");
-    preview->add_option("input", pa.input, "Range images (.exr, .pfm, list file or folder)")->required();
+    CLI::App* preview = app.add_subcommand("preview", "Write a PNG: a contact sheet of range images (with a checkerboard of "
+                                                          "their parametric coordinates where the files have them), or a "
+                                                          "shaded picture of a mesh with its edges and irregular vertices");
+    preview->add_option("input", pa.input, "Range images (.exr, .pfm, list file or folder) or a mesh (.obj .ply .off .stl .msh)")->required();
     preview->add_option("-o,--output", pa.output, "Output .png")->required();
     preview->add_option("--shading", pa.shading, "normal or depth")->check(CLI::IsMember({"normal", "depth"}));
-    preview->add_option("--tile", pa.tile, "Tile size in pixels")->check(CLI::Range(16, 4096));
+    preview->add_option("--tile", pa.tile, "Tile size in pixels (default 160, meshes 480)")->check(CLI::Range(16, 4096))
+        ->each([&](const std::string&) { pa.tile_set = true; });
+    preview->add_option("--views", pa.views, "Meshes: directions drawn side by side (1-4, default 3)")->check(CLI::Range(1, 4));
     preview->add_option("--layers", pa.layers, "Layers shown per view (0: all)")->check(CLI::NonNegativeNumber);
 
     CheckArgs ca;
