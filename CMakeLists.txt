@@ -70,6 +70,8 @@ if(RANGEQUAD_BUILD_BENCHMARKS)
   target_link_libraries(rangequad_bench_translations PRIVATE rangequad_lib)
   add_executable(rangequad_bench_atlas tools/bench_atlas_field.cpp)
   target_link_libraries(rangequad_bench_atlas PRIVATE rangequad_lib)
+  add_executable(rangequad_diag_singularities tools/diag_singularities.cpp)
+  target_link_libraries(rangequad_diag_singularities PRIVATE rangequad_lib)
 endif()
 
 if(RANGEQUAD_BUILD_TESTS)

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -389,7 +390,10 @@ bool sees_disk(const Atlas& atlas, uint32_t i, const Vec3& p, double radius) {
 // see part of the disk abstain. So a singularity one image alone reports where the others see a regular
 // field drops out, two close singularities seen together by some images and apart by others are counted
 // once, and every singularity is counted once however many images see it.
-std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const std::vector<ImageSingularity>& s) {
+// The carrier of a kept cluster is chosen among the images that voted for its index (that see the whole
+// disk, or failing those that report it): the one whose fans there are least stretched, the fan's 3D area
+// over its pixel area being 1 / cos of the view angle. Its singularities in the cluster are marked.
+std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, std::vector<ImageSingularity>& s) {
     const size_t n = s.size();
     UnionFind uf(n);
     std::vector<double> reach(n);
@@ -411,6 +415,15 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const st
     std::vector<std::pair<uint32_t, std::vector<uint32_t>>> list(clusters.begin(), clusters.end());
     std::vector<SurfaceSingularity> result(list.size());
     std::vector<uint8_t> keep(list.size(), 0);
+    std::vector<int64_t> carrier(list.size(), -1);
+    auto stretch = [&](const ImageSingularity& is) {
+        double sum = 0.0;
+        for (int64_t t : atlas.vertex_fan(is.image, is.u, is.r)) {
+            const double f = double(atlas.triangle_footprint[size_t(t)]);
+            sum += double(atlas.triangle_area[size_t(t)]) / (0.5 * f * f);
+        }
+        return sum / 6.0;
+    };
     tbb::parallel_for(size_t(0), list.size(), [&](size_t c) {
         const auto& members = list[c].second;
         Vec3 sum = Vec3::Zero();
@@ -422,23 +435,38 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, const st
         std::map<uint32_t, int> per_image;
         for (uint32_t m : members) per_image[s[m].image] += s[m].index_quarters;
         std::map<int, int> votes;
+        std::vector<uint32_t> voters;  // images with a non-zero vote
         for (uint32_t i = 0; i < atlas.images.size(); ++i) {
             if (!sees_disk(atlas, i, centre, radius)) continue;
             auto it = per_image.find(i);
             ++votes[it == per_image.end() ? 0 : it->second];
+            if (it != per_image.end()) voters.push_back(i);
         }
         if (votes.empty())  // no image sees the whole disk: trust the images that report it
-            for (const auto& [img, q] : per_image) ++votes[q];
+            for (const auto& [img, q] : per_image) ++votes[q], voters.push_back(img);
         int best = 0, best_votes = -1;
         for (const auto& [q, v] : votes)
             if (v > best_votes || (v == best_votes && std::abs(q) < std::abs(best))) best = q, best_votes = v;
         if (best == 0) return;
         result[c] = {centre, best, int(per_image.size())};
         keep[c] = 1;
+        double least = std::numeric_limits<double>::infinity();
+        for (uint32_t i : voters) {
+            if (per_image[i] != best) continue;
+            double sum = 0.0;
+            int count = 0;
+            for (uint32_t m : members)
+                if (s[m].image == i) sum += stretch(s[m]), ++count;
+            if (sum / count < least) least = sum / count, carrier[c] = i;
+        }
     });
     std::vector<SurfaceSingularity> out;
-    for (size_t c = 0; c < list.size(); ++c)
-        if (keep[c]) out.push_back(result[c]);
+    for (size_t c = 0; c < list.size(); ++c) {
+        if (!keep[c]) continue;
+        out.push_back(result[c]);
+        for (uint32_t m : list[c].second)
+            if (int64_t(s[m].image) == carrier[c]) s[m].carrier = true;
+    }
     return out;
 }
 
@@ -494,21 +522,41 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
     mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);
     relabel_and_match(graph.normal, u, out.edges, out.removed);
     out.seconds_tree = seconds_since(t0);
+    // Singularities first: the index is a property of the field (removed triangles still carry it, and
+    // relabelling does not change it), and the removal below needs to know the carriers.
     auto t_step = std::chrono::steady_clock::now();
+    out.image_singularities = find_image_singularities(atlas, graph.normal, u);
+    out.singularities = merge_singularities(atlas, out.image_singularities);
+    for (const auto& s : out.singularities) out.singularity_index_sum_quarters += s.index_quarters;
+    out.seconds_singularities = seconds_since(t_step);
+    t_step = std::chrono::steady_clock::now();
     // Break the 3-cycles that violate the rotation cycle condition, removing greedily the triangle that
-    // takes part in most of them.
+    // takes part in most of them. Every triangle of another image that overlaps a singularity violates one
+    // (paper Sec. 7); each fan triangle of the singularity takes part in the cycles of all of them, so a
+    // plain greedy choice removes the fan's own triangles, in every image that sees the singularity, and no
+    // image keeps a closed fan around it: the parametrization then has no singular vertex there and must
+    // fold or leave a hole. The fans of the carriers are therefore kept (a triangle of them is removed only
+    // if a cycle has nothing else to remove).
     const auto bad = violated_cycles(out.edges, n, out.removed);
     out.violated_cycles = bad.size();
     out.seconds_cycles = seconds_since(t_step);
     if (!bad.empty()) {
+        std::vector<uint8_t> kept(n, 0);
+        for (const ImageSingularity& s : out.image_singularities)
+            if (s.carrier)
+                for (int64_t t : atlas.vertex_fan(s.image, s.u, s.r)) kept[size_t(t)] = 1;
         std::vector<uint32_t> count(n, 0);
         for (const auto& c : bad)
             for (uint32_t t : c) ++count[t];
         for (const auto& c : bad) {
             if (out.removed[c[0]] || out.removed[c[1]] || out.removed[c[2]]) continue;
             uint32_t pick = c[0];
+            auto better = [&](uint32_t t) {
+                if (kept[t] != kept[pick]) return kept[t] < kept[pick];
+                return count[t] > count[pick] || (count[t] == count[pick] && t < pick);
+            };
             for (uint32_t t : c)
-                if (count[t] > count[pick] || (count[t] == count[pick] && t < pick)) pick = t;
+                if (better(t)) pick = t;
             out.removed[pick] = 1;
             ++out.removed_count;
         }
@@ -519,11 +567,6 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
         relabel_and_match(graph.normal, u, out.edges, out.removed);
         out.seconds_tree += seconds_since(t_step);
     }
-    t_step = std::chrono::steady_clock::now();
-    out.image_singularities = find_image_singularities(atlas, graph.normal, u);
-    out.singularities = merge_singularities(atlas, out.image_singularities);
-    for (const auto& s : out.singularities) out.singularity_index_sum_quarters += s.index_quarters;
-    out.seconds_singularities = seconds_since(t_step);
     out.direction.resize(n);
     for (size_t t = 0; t < n; ++t) out.direction[t] = u[t].cast<float>();
     out.seconds_topology = seconds_since(t0);

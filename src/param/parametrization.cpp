@@ -282,7 +282,11 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
             problem.constraints.push_back({{{2 * g + 1, 1.0}}, 0.0});
         }
     }
-    // Integers: translations, and the corners of singular vertices.
+    // Integers: translations, and the corners of singular vertices: image singularities whose fan is
+    // whole (a closed fan whose transitions compose to a rotation; its fixed point must be an integer
+    // point). Where the removal of cycle-violating triangles opened the fan, the pixel is on the boundary of
+    // a hole that other images cover (the singularity's carrier): nothing asks it to be an integer point,
+    // and pinning it there, a fraction of a quad from the carrier's, would distort the map around it.
     for (size_t r = 0; r < layout.translations; ++r) {
         problem.integer_variables.push_back(uint32_t(2 * (layout.groups + r)));
         problem.integer_variables.push_back(uint32_t(2 * (layout.groups + r) + 1));
@@ -290,8 +294,10 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     {
         std::set<uint32_t> singular_groups;
         for (const auto& s : field.image_singularities) {
-            for (int64_t t : atlas.vertex_fan(s.image, s.u, s.r)) {
-                if (t < 0 || !graph.active[size_t(t)]) continue;
+            const auto fan = atlas.vertex_fan(s.image, s.u, s.r);
+            const bool whole = std::all_of(fan.begin(), fan.end(), [&](int64_t t) { return t >= 0 && graph.active[size_t(t)]; });
+            if (!whole) continue;
+            for (int64_t t : fan) {
                 for (int c = 0; c < 3; ++c)
                     if (atlas.corner_pixel(uint32_t(t), c) == std::array<int, 2>{s.u, s.r})
                         singular_groups.insert(layout.corner_group[3 * size_t(t) + size_t(c)]);
