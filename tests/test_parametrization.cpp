@@ -15,7 +15,9 @@
 #include "rangequad/core/error.h"
 #include "rangequad/field/atlas_field.h"
 #include "rangequad/param/parametrization.h"
+#include "rangequad/quad/quad_extraction.h"
 #include "rangequad/scene/csg_source.h"
+#include "quad_test_scenes.h"
 
 using namespace rangequad;
 using rangequad::test::translation;
@@ -202,6 +204,53 @@ TEST_P(ParamClosedSolid, SeamlessWithFewFlipsAndConsistentOverlaps) {
     const double quads = implied_quads(r.atlas, r.param);
     EXPECT_GT(quads, 0.7 * po.target_quads);
     EXPECT_LT(quads, 1.3 * po.target_quads);
+}
+
+// Every field singularity must become a singular vertex of the quads, with no fold-over and no hole
+// around it. A sphere's field has cones of total index 2 (Poincare-Hopf), each seen by several images a
+// fraction of a pixel apart; the parametrization must keep one closed fan per cone (its carrier's), put it
+// on an integer point and fold nowhere, so that extraction gives a closed quad mesh of genus 0 whose
+// irregular vertices, one near each cone, have sum(4 - valence) = 4 chi = 8.
+TEST(Parametrization, SphereConesBecomeSingularVerticesWithoutFoldsOrHoles) {
+    const SdfNodePtr sphere = make_sphere(1.0);
+    ParamOptions po;
+    po.target_quads = 150;
+    const ParamRun r = run(sphere, 32, po);
+    EXPECT_EQ(r.field.singularity_index_sum_quarters, 8);
+    EXPECT_EQ(r.param.stats.flipped_triangles, 0u);
+    // One carrier per surface singularity, its fan whole and active.
+    size_t carriers = 0;
+    for (const ImageSingularity& s : r.field.image_singularities) {
+        if (!s.carrier) continue;
+        ++carriers;
+        for (int64_t t : r.atlas.vertex_fan(s.image, s.u, s.r)) EXPECT_TRUE(t >= 0 && r.param.active[size_t(t)]);
+    }
+    EXPECT_EQ(carriers, r.field.singularities.size());
+    expect_seamless(r);
+
+    const CsgSource surface(sphere, "sphere");
+    const QuadExtraction q = extract_quads(r.atlas, r.param, &surface);
+    const quad_test::MeshCheck c = quad_test::check_mesh(q.mesh);
+    EXPECT_TRUE(c.closed_manifold()) << "boundary edges " << c.boundary_edges << ", non-manifold edges " << c.nonmanifold_edges
+                                     << ", non-manifold vertices " << c.nonmanifold_vertices << "\n" << quad_test::summary(q);
+    EXPECT_EQ(q.stats.boundary_loops, 0u);
+    EXPECT_EQ(c.euler, 2);
+    EXPECT_EQ(c.non_quads, 0u);
+    // Valences by corners (a closed manifold: one face corner per incident edge).
+    std::vector<int> valence(q.mesh.vertex_count(), 0);
+    for (uint32_t v : q.mesh.face_vertices) ++valence[v];
+    int index_sum = 0;
+    std::vector<Vec3> irregular;
+    for (size_t v = 0; v < valence.size(); ++v)
+        if (valence[v] != 4) index_sum += 4 - valence[v], irregular.push_back(q.mesh.positions[v]);
+    EXPECT_EQ(index_sum, 8);
+    EXPECT_EQ(irregular.size(), r.field.singularities.size());
+    // Each cone has its singular vertex within a quad.
+    for (const SurfaceSingularity& s : r.field.singularities) {
+        double nearest = 1e9;
+        for (const Vec3& p : irregular) nearest = std::min(nearest, (p - s.position).norm());
+        EXPECT_LT(nearest, r.param.quad_size) << "cone at " << s.position.transpose();
+    }
 }
 
 // Sphere and torus in the suite; box minus sphere and the genus-3 solid take minutes at resolutions where

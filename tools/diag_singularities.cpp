@@ -43,24 +43,33 @@ int main(int argc, char** argv) {
     std::string input = argc > 1 ? argv[1] : "default";
     int resolution = 48;
     double quads = 400;
+    bool relaxed = false;
+    int stiffen = ParamOptions{}.stiffening_passes;
+    AtlasFieldOptions fo;
     for (int i = 2; i + 1 < argc; i += 2) {
         if (!std::strcmp(argv[i], "--resolution")) resolution = std::atoi(argv[i + 1]);
         if (!std::strcmp(argv[i], "--quads")) quads = std::atof(argv[i + 1]);
+        if (!std::strcmp(argv[i], "--relaxed")) relaxed = std::atoi(argv[i + 1]) != 0;
+        if (!std::strcmp(argv[i], "--stiffen")) stiffen = std::atoi(argv[i + 1]);
+        if (!std::strcmp(argv[i], "--clear")) fo.clear_around_carriers = std::atoi(argv[i + 1]) != 0;
     }
     LoadedScene scene = load_scene(input == "default" ? "" : input);
     AcquisitionOptions ao;
     ao.resolution = resolution;
     const RangeImageSet set = acquire_range_images(*scene.source, ao);
     const Atlas atlas = build_atlas(set);
-    const AtlasField field = compute_atlas_field(atlas, set);
-    std::printf("field: %zu singularities (index sum %d quarters), %zu image singularities, %zu removed, %zu violated cycles, %zu components\n",
+    const AtlasField field = compute_atlas_field(atlas, set, fo);
+    std::printf("field: %zu singularities (index sum %d quarters), %zu image singularities, %zu removed (%zu cleared), %zu violated cycles, %zu components\n",
                 field.singularities.size(), field.singularity_index_sum_quarters, field.image_singularities.size(),
-                field.removed_count, field.violated_cycles, field.components);
+                field.removed_count, field.cleared_count, field.violated_cycles, field.components);
     ParamOptions po;
     po.target_quads = quads;
+    po.round_integers = !relaxed;
+    po.stiffening_passes = stiffen;
     const auto t0 = std::chrono::steady_clock::now();
     const Parametrization param = compute_parametrization(atlas, field, po);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("param: %zu flipped before stiffening, %d passes\n", param.stats.flipped_before_stiffening, param.stats.stiffening_passes);
     std::printf("param: %.1f s, %zu flipped, angle distortion median %.2f p95 %.2f\n", seconds, param.stats.flipped_triangles,
                 param.stats.angle_distortion_median_deg, param.stats.angle_distortion_p95_deg);
 

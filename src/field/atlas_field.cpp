@@ -536,15 +536,26 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
     // plain greedy choice removes the fan's own triangles, in every image that sees the singularity, and no
     // image keeps a closed fan around it: the parametrization then has no singular vertex there and must
     // fold or leave a hole. The fans of the carriers are therefore kept (a triangle of them is removed only
-    // if a cycle has nothing else to remove).
+    // if a cycle has nothing else to remove), and first the triangles of the other images that overlap
+    // them are removed (options.clear_around_carriers): near the cone the other images' fields turn about
+    // their own copies of it, a fraction of a quad away, and their gradients would pull against the
+    // carrier's there. What they covered is covered by the carrier's fan and the ring around it.
+    std::vector<uint8_t> kept(n, 0);
+    for (const ImageSingularity& s : out.image_singularities)
+        if (s.carrier)
+            for (int64_t t : atlas.vertex_fan(s.image, s.u, s.r)) kept[size_t(t)] = 1;
+    if (options.clear_around_carriers)
+        for (size_t t = 0; t < n; ++t) {
+            if (!kept[t]) continue;
+            for (uint32_t k = atlas.overlap_offset[t]; k < atlas.overlap_offset[t + 1]; ++k) {
+                const uint32_t o = atlas.overlaps[k].other;
+                if (!kept[o] && !out.removed[o]) out.removed[o] = 1, ++out.removed_count, ++out.cleared_count;
+            }
+        }
     const auto bad = violated_cycles(out.edges, n, out.removed);
     out.violated_cycles = bad.size();
     out.seconds_cycles = seconds_since(t_step);
     if (!bad.empty()) {
-        std::vector<uint8_t> kept(n, 0);
-        for (const ImageSingularity& s : out.image_singularities)
-            if (s.carrier)
-                for (int64_t t : atlas.vertex_fan(s.image, s.u, s.r)) kept[size_t(t)] = 1;
         std::vector<uint32_t> count(n, 0);
         for (const auto& c : bad)
             for (uint32_t t : c) ++count[t];
@@ -560,6 +571,8 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
             out.removed[pick] = 1;
             ++out.removed_count;
         }
+    }
+    if (out.removed_count > 0) {
         // The tree and labels change with the graph; the cycle conditions do not (they are invariant under
         // relabelling), so one more pass settles it.
         t_step = std::chrono::steady_clock::now();

@@ -223,4 +223,59 @@ void assemble_energy(const EnergyTerms& terms, Eigen::SparseMatrix<double>& A, E
     }
 }
 
+void add_gradient_stiffness(const EnergyTerms& terms, const std::vector<double>& extra_weight, Eigen::SparseMatrix<double>& A,
+                            Eigen::VectorXd& b, double& constant) {
+    std::vector<Eigen::Triplet<double>> entries;
+    for (size_t t = 0; t < extra_weight.size(); ++t) {
+        if (!(extra_weight[t] > 0.0)) continue;
+        for (int k = 0; k < 2; ++k) {
+            const Term term = terms.gradient_term(uint32_t(t), k);
+            const double w = term.weight * extra_weight[t];
+            if (!(w > 0.0)) continue;
+            // The same expansion as assemble_energy: H_jl = w conj(c_j) c_l, beta_j = w conj(c_j) target,
+            // in the real form (a factor 2 for 1/2 x^T A x - b^T x).
+            for (int j = 0; j < term.count; ++j) {
+                const Complex cj = std::conj(term.coef[size_t(j)]);
+                const Eigen::Index r0 = Eigen::Index(2 * term.var[size_t(j)]);
+                for (int l = 0; l < term.count; ++l) {
+                    const Complex h = w * cj * term.coef[size_t(l)];
+                    const Eigen::Index c0 = Eigen::Index(2 * term.var[size_t(l)]);
+                    entries.emplace_back(r0, c0, 2.0 * h.real());
+                    entries.emplace_back(r0, c0 + 1, -2.0 * h.imag());
+                    entries.emplace_back(r0 + 1, c0, 2.0 * h.imag());
+                    entries.emplace_back(r0 + 1, c0 + 1, 2.0 * h.real());
+                }
+                const Complex beta = w * cj * term.target;
+                b[r0] += 2.0 * beta.real();
+                b[r0 + 1] += 2.0 * beta.imag();
+            }
+            constant += w * std::norm(term.target);
+        }
+    }
+    Eigen::SparseMatrix<double> delta(A.rows(), A.cols());
+    delta.setFromTriplets(entries.begin(), entries.end());
+    A += delta;
+    A.makeCompressed();
+}
+
+std::vector<double> gradient_error(const EnergyTerms& terms, const Eigen::VectorXd& x, size_t triangle_count) {
+    std::vector<double> out(triangle_count, 0.0);
+    const std::vector<uint32_t>& group = terms.layout->corner_group;
+    tbb::parallel_for(size_t(0), triangle_count, [&](size_t t) {
+        if (group[3 * t] == UINT32_MAX) return;
+        double sum = 0.0;
+        for (int k = 0; k < 2; ++k) {
+            const Term term = terms.gradient_term(uint32_t(t), k);
+            Complex r = -term.target;
+            for (int j = 0; j < term.count; ++j) {
+                const Eigen::Index v = Eigen::Index(term.var[size_t(j)]);
+                r += term.coef[size_t(j)] * Complex(x[2 * v], x[2 * v + 1]);
+            }
+            sum += std::norm(r);
+        }
+        out[t] = std::sqrt(0.5 * sum) * terms.quad_size;
+    });
+    return out;
+}
+
 }  // namespace rangequad::param_detail

@@ -97,6 +97,16 @@ struct EnergyTerms {
 // w |target|^2. Parallel over rows; deterministic.
 void assemble_energy(const EnergyTerms& terms, Eigen::SparseMatrix<double>& A, Eigen::VectorXd& b, double& constant);
 
+// MIQ's local stiffening (Bommes et al. 2009, Sec. 6): adds extra_weight[t] (per atlas triangle, >= 0)
+// times triangle t's gradient terms to the assembled system, so a re-solve distorts those triangles less.
+void add_gradient_stiffness(const EnergyTerms& terms, const std::vector<double>& extra_weight, Eigen::SparseMatrix<double>& A,
+                            Eigen::VectorXd& b, double& constant);
+
+// Per atlas triangle: the relative error of its parametric gradients against their targets,
+// sqrt((|grad u - u^T / H|^2 + |grad v - v^T / H|^2) / 2) * H (0 where the map follows the field exactly,
+// 1 for a collapsed triangle, about 1.4 for one mirrored across the field); 0 for inactive triangles.
+std::vector<double> gradient_error(const EnergyTerms& terms, const Eigen::VectorXd& x, size_t triangle_count);
+
 // Quality figures of a finished parametrization (fills the quality fields of stats).
 void measure_quality(const Atlas& atlas, const AtlasField& field, const Parametrization& param, ParamStats& stats);
 

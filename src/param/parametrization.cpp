@@ -61,6 +61,9 @@ void check_options(const ParamOptions& o) {
     if (!(o.omega > 0.0 && std::isfinite(o.omega))) fail("omega (--omega)", o.omega, "finite and positive");
     if (!(o.min_pixels_per_quad >= 0.0 && std::isfinite(o.min_pixels_per_quad)))
         fail("min_pixels_per_quad", o.min_pixels_per_quad, "finite and >= 0");
+    if (o.stiffening_passes < 0) fail("stiffening_passes", o.stiffening_passes, ">= 0");
+    if (!(o.stiffening_rate >= 0.0 && std::isfinite(o.stiffening_rate))) fail("stiffening_rate", o.stiffening_rate, "finite and >= 0");
+    if (!(o.stiffening_cap >= 0.0 && std::isfinite(o.stiffening_cap))) fail("stiffening_cap", o.stiffening_cap, "finite and >= 0");
 }
 
 // CSR of edges by first node and of incident edges per triangle; components of the active triangles.
@@ -371,16 +374,53 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     if (const char* d = std::getenv("RQ_DIRECT_MAX")) mi.direct_max_unknowns = size_t(std::atol(d));
     MixedIntegerStats mis;
     Eigen::VectorXd x;
-    try {
-        x = solve_mixed_integer(problem, mi, &mis);
-    } catch (const std::invalid_argument& e) {
-        throw SolverError(std::string("compute_parametrization: the mixed-integer solve failed: ") + e.what());
+    auto solve = [&] {
+        try {
+            x = solve_mixed_integer(problem, mi, &mis);
+        } catch (const std::invalid_argument& e) {
+            throw SolverError(std::string("compute_parametrization: the mixed-integer solve failed: ") + e.what());
+        }
+    };
+    // Flipped triangles of solution x: parametric area not positive.
+    auto count_flips = [&] {
+        size_t flips = 0;
+        for (size_t t = 0; t < nt; ++t) {
+            if (!graph.active[t]) continue;
+            Vec2 q[3];
+            for (int c = 0; c < 3; ++c) {
+                const Eigen::Index g = Eigen::Index(layout.corner_group[3 * t + size_t(c)]);
+                q[c] = Vec2(x[2 * g], x[2 * g + 1]);
+            }
+            const Vec2 e1 = q[1] - q[0], e2 = q[2] - q[0];
+            flips += !(e1.x() * e2.y() - e1.y() * e2.x() > 0.0);
+        }
+        return flips;
+    };
+    solve();
+    // MIQ's local stiffening (Bommes et al. 2009, Sec. 6): while triangles are flipped, raise the weight
+    // of every triangle's gradient terms by its relative gradient error and solve again (rounding afresh).
+    // A fold-over is where the integer constraints force more distortion than the energy spreads out;
+    // stiffer triangles there push it into the surrounding, undistorted ones.
+    st.flipped_before_stiffening = count_flips();
+    for (size_t flips = st.flipped_before_stiffening; flips > 0 && st.stiffening_passes < options.stiffening_passes;) {
+        const std::vector<double> error = gradient_error(terms, x, nt);
+        std::vector<double> extra(nt, 0.0);
+        for (size_t t = 0; t < nt; ++t) extra[t] = std::min(options.stiffening_rate * error[t], options.stiffening_cap);
+        add_gradient_stiffness(terms, extra, problem.A, problem.b, constant);
+        solve();
+        ++st.stiffening_passes;
+        flips = count_flips();
+        if (std::getenv("RQ_DEBUG")) std::fprintf(stderr, "param debug: stiffening pass %d: %zu flipped\n", st.stiffening_passes, flips);
     }
     st.reduced_variables = mis.reduced_variables;
     st.integer_variables_free = mis.integer_variables_free;
     st.rounding_rounds = mis.rounding_rounds;
     st.energy = mis.energy + constant;
     st.seconds_solve = seconds_since(t_solve);
+    if (std::getenv("RQ_DEBUG"))
+        std::fprintf(stderr, "param debug: solve %.2f s: elimination %.2f, assembly %.2f, relaxed %.2f, rounding %.2f, final %.2f; %d factorizations, %d CG solves, %d iterations\n",
+                     st.seconds_solve, mis.seconds_elimination, mis.seconds_assembly, mis.seconds_relaxed_solve, mis.seconds_rounding,
+                     mis.seconds_final_solve, mis.factorizations, mis.cg_solves, mis.cg_iterations);
 
     // Results: corners, transitions.
     out.active = graph.active;

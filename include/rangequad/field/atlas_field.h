@@ -26,6 +26,9 @@ struct AtlasFieldOptions {
     // Weight of a cross-image overlap edge in the smoothness energy, per unit of overlap area ratio
     // (same-image edges weigh 1).
     double overlap_edge_weight = 1.0;
+    // Remove the triangles of other images that overlap the fan of a singularity's carrier (see
+    // ImageSingularity::carrier), so that near each cone the parametrization follows one image's field.
+    bool clear_around_carriers = true;
     // Optional: a field given by the user (see read_field_file); when set, nothing is solved.
     std::vector<Vec3f> given_directions;
 };
@@ -62,8 +65,10 @@ struct AtlasField {
     std::vector<Vec3f> direction;         // per triangle: unit u^T, relabelled along the spanning tree
     std::vector<FieldEdge> edges;         // G_ov, sorted by (a, b)
     std::vector<uint8_t> removed;         // per triangle: 1 if removed to break a rotation cycle violation
-    size_t removed_count = 0;
-    size_t violated_cycles = 0;           // 3-cycles violating the cycle condition before removal
+                                          // (or cleared around a singularity's carrier)
+    size_t removed_count = 0;             // all removed triangles ...
+    size_t cleared_count = 0;             // ... of which cleared around carriers
+    size_t violated_cycles = 0;           // 3-cycles violating the cycle condition after the clearing
     size_t components = 0;                // connected components of G_ov after removal
     std::vector<ImageSingularity> image_singularities;
     std::vector<SurfaceSingularity> singularities;

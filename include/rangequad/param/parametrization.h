@@ -64,6 +64,12 @@ struct ParamOptions {
     // Smallest quad size accepted, in pixel footprints of the images.
     double min_pixels_per_quad = 3.0;
     bool round_integers = true;   // false: the relaxed (continuous) solution, for diagnosis
+    // MIQ's local stiffening: while triangles are flipped, at most this many re-solves, each adding to
+    // every triangle's gradient weight stiffening_rate times its relative gradient error (at most
+    // stiffening_cap). 0 turns it off. Each pass costs a solve.
+    int stiffening_passes = 3;
+    double stiffening_rate = 1.0;
+    double stiffening_cap = 4.0;
 };
 
 struct ParamStats {
@@ -80,6 +86,8 @@ struct ParamStats {
     int rounding_rounds = 0;
     double energy = 0.0;
     size_t flipped_triangles = 0;         // negative parametric area (orientation against the surface's)
+    size_t flipped_before_stiffening = 0; // ... after the first solve
+    int stiffening_passes = 0;            // re-solves run by the local stiffening
     double overlap_residual_median = 0.0, overlap_residual_p95 = 0.0, overlap_residual_max = 0.0;  // quad units
     double seam_residual_max = 0.0;       // distance of a transition translation from an integer
     double angle_distortion_median_deg = 0.0, angle_distortion_p95_deg = 0.0;
