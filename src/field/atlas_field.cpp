@@ -391,8 +391,10 @@ bool sees_disk(const Atlas& atlas, uint32_t i, const Vec3& p, double radius) {
 // field drops out, two close singularities seen together by some images and apart by others are counted
 // once, and every singularity is counted once however many images see it.
 // The carrier of a kept cluster is chosen among the images that voted for its index (that see the whole
-// disk, or failing those that report it): the one whose fans there are least stretched, the fan's 3D area
-// over its pixel area being 1 / cos of the view angle. Its singularities in the cluster are marked.
+// disk, or failing those that report it): the one whose singularities there lie nearest the cluster's
+// centre, where the images agree the cone is (a carrier a fifth of a quad off the others' consensus
+// folds its own fan: measured on a sphere at 32 px, where the most head-on view was such an outlier).
+// Its singularities in the cluster are marked.
 std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, std::vector<ImageSingularity>& s) {
     const size_t n = s.size();
     UnionFind uf(n);
@@ -416,14 +418,6 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, std::vec
     std::vector<SurfaceSingularity> result(list.size());
     std::vector<uint8_t> keep(list.size(), 0);
     std::vector<int64_t> carrier(list.size(), -1);
-    auto stretch = [&](const ImageSingularity& is) {
-        double sum = 0.0;
-        for (int64_t t : atlas.vertex_fan(is.image, is.u, is.r)) {
-            const double f = double(atlas.triangle_footprint[size_t(t)]);
-            sum += double(atlas.triangle_area[size_t(t)]) / (0.5 * f * f);
-        }
-        return sum / 6.0;
-    };
     tbb::parallel_for(size_t(0), list.size(), [&](size_t c) {
         const auto& members = list[c].second;
         Vec3 sum = Vec3::Zero();
@@ -453,11 +447,12 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, std::vec
         double least = std::numeric_limits<double>::infinity();
         for (uint32_t i : voters) {
             if (per_image[i] != best) continue;
-            double sum = 0.0;
+            Vec3 at = Vec3::Zero();
             int count = 0;
             for (uint32_t m : members)
-                if (s[m].image == i) sum += stretch(s[m]), ++count;
-            if (sum / count < least) least = sum / count, carrier[c] = i;
+                if (s[m].image == i) at += s[m].position, ++count;
+            const double d = (at / count - centre).norm();
+            if (d < least) least = d, carrier[c] = i;
         }
     });
     std::vector<SurfaceSingularity> out;

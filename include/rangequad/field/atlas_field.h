@@ -47,8 +47,8 @@ struct ImageSingularity {
     int u = 0, r = 0;       // pixel
     int index_quarters = 0;
     Vec3 position = Vec3::Zero();
-    // This image carries its surface singularity: of the images that see it, the one viewing it most
-    // head-on whose own singularities there sum to the surface singularity's index. The removal of
+    // This image carries its surface singularity: of the images that see it and whose own singularities
+    // there sum to the surface singularity's index, the one whose copy lies nearest the images' consensus. The removal of
     // cycle-violating triangles keeps the fans of carriers whole (it removes the other images' triangles
     // that overlap them), so each surface singularity is a closed singular fan in exactly one image.
     bool carrier = false;
