@@ -59,6 +59,44 @@ TEST(AtlasField, PoincareHopfOnTheSphere) {
     for (const auto& s : r.field.singularities) EXPECT_NEAR(s.position.norm(), 1.0, 2 * r.spacing);
 }
 
+// Each cone is seen by several images a fraction of a pixel apart, and every triangle of another image
+// overlapping it violates a rotation cycle. One image per cone (its carrier) must keep its whole fan, with
+// the field's rotations around it composing to the cone's index, and no triangle of another image may
+// overlap that fan: otherwise no image has a closed fan there and the parametrization must fold.
+TEST(AtlasField, EachConeKeepsOneWholeFanInItsCarrier) {
+    const FieldRun r = run(make_sphere(1.0), 32);
+    const AtlasField& f = r.field;
+    ASSERT_EQ(f.singularity_index_sum_quarters, 8);
+    std::map<std::pair<uint32_t, uint32_t>, int> rotation;
+    for (const auto& e : f.edges) rotation[{e.a, e.b}] = e.rotation;
+    auto rot = [&](uint32_t x, uint32_t y) { return x < y ? rotation.at({x, y}) : (4 - rotation.at({y, x})) % 4; };
+    std::vector<int> carriers_near(f.singularities.size(), 0);
+    for (const ImageSingularity& s : f.image_singularities) {
+        if (!s.carrier) continue;
+        size_t nearest = 0;
+        for (size_t k = 1; k < f.singularities.size(); ++k)
+            if ((f.singularities[k].position - s.position).norm() < (f.singularities[nearest].position - s.position).norm()) nearest = k;
+        ++carriers_near[nearest];
+        EXPECT_LT((f.singularities[nearest].position - s.position).norm(), 2 * r.spacing);
+        const auto fan = r.atlas.vertex_fan(s.image, s.u, s.r);
+        std::set<uint32_t> in_fan;
+        int turn = 0;
+        for (int k = 0; k < 6; ++k) {
+            ASSERT_GE(fan[size_t(k)], 0);
+            const uint32_t a = uint32_t(fan[size_t(k)]), b = uint32_t(fan[size_t((k + 1) % 6)]);
+            EXPECT_FALSE(f.removed[a]);
+            in_fan.insert(a);
+            turn += rot(a, b);
+        }
+        // The field's matchings turn u by -index quarters around a cone of positive index (u_b ~ turn(u_a, r)).
+        EXPECT_EQ(((turn + s.index_quarters) % 4 + 4) % 4, 0) << "turn " << turn << ", index " << s.index_quarters;
+        for (uint32_t t : in_fan)
+            for (uint32_t k = r.atlas.overlap_offset[t]; k < r.atlas.overlap_offset[t + 1]; ++k)
+                EXPECT_TRUE(f.removed[r.atlas.overlaps[k].other]) << "a triangle of another image overlaps a carrier's fan";
+    }
+    for (int n : carriers_near) EXPECT_EQ(n, 1);
+}
+
 TEST(AtlasField, TorusWithCurvatureAlignedFieldHasNoSingularities) {
     const FieldRun r = run(make_torus(1.0, 0.4), 48);
     EXPECT_EQ(r.field.singularity_index_sum_quarters, 0);
@@ -144,7 +182,9 @@ TEST(AtlasField, EveryRemainingThreeCycleSatisfiesTheRotationCycleCondition) {
     // Tree edges carry no rotation.
     for (const auto& e : f.edges)
         if (e.tree) EXPECT_EQ(e.rotation, 0);
-    EXPECT_LT(f.removed_count, r.atlas.triangle_count() / 50);
+    // Few triangles break cycles (the paper's "very few"); those cleared around the cones' carriers come on
+    // top (every triangle of another image that overlaps a carrier's fan).
+    EXPECT_LT(f.removed_count - f.cleared_count, r.atlas.triangle_count() / 50);
 }
 
 TEST(AtlasField, AFieldFromAFileIsUsedAsGiven) {

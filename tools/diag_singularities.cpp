@@ -62,6 +62,13 @@ int main(int argc, char** argv) {
     std::printf("field: %zu singularities (index sum %d quarters), %zu image singularities, %zu removed (%zu cleared), %zu violated cycles, %zu components\n",
                 field.singularities.size(), field.singularity_index_sum_quarters, field.image_singularities.size(),
                 field.removed_count, field.cleared_count, field.violated_cycles, field.components);
+    {
+        std::map<int, int> per_cluster;
+        size_t carriers = 0;
+        for (const auto& s : field.image_singularities) carriers += s.carrier;
+        std::printf("field: %zu triangles, %zu carriers\n", atlas.triangle_count(), carriers);
+    }
+    if (std::getenv("DIAG_FIELD_ONLY")) return 0;
     ParamOptions po;
     po.target_quads = quads;
     po.round_integers = !relaxed;

@@ -372,8 +372,6 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     // the multigrid at every size measured (sphere at 60 px: 29 s against 48 s).
     mi.direct_max_unknowns = 4000000;
     if (const char* d = std::getenv("RQ_DIRECT_MAX")) mi.direct_max_unknowns = size_t(std::atol(d));
-    if (const char* d = std::getenv("RQ_MAX_ROUNDS")) mi.max_rounds = std::atoi(d);
-    if (const char* d = std::getenv("RQ_ROUND_FRACTION")) mi.max_round_fraction = std::atof(d);
     MixedIntegerStats mis;
     Eigen::VectorXd x;
     auto solve = [&] {
