@@ -84,7 +84,7 @@ struct ParamStats {
     size_t integer_variables = 0;         // given to the solver, and of those free after elimination
     size_t integer_variables_free = 0;
     int rounding_rounds = 0;
-    double energy = 0.0;
+    double energy = 0.0;                  // of the last solve, with the stiffening's raised weights
     size_t flipped_triangles = 0;         // negative parametric area (orientation against the surface's)
     size_t flipped_before_stiffening = 0; // ... after the first solve
     int stiffening_passes = 0;            // re-solves run by the local stiffening
