@@ -354,6 +354,8 @@ nlohmann::json param_stats_json(const ParametrizedAtlas& r, double seconds_acqui
     j["atlas_triangles"] = r.atlas.triangle_count();
     j["quad_size"] = r.param.quad_size;
     j["flipped_triangles"] = s.flipped_triangles;
+    j["flipped_before_stiffening"] = s.flipped_before_stiffening;
+    j["stiffening_passes"] = s.stiffening_passes;
     j["seam_residual_max"] = s.seam_residual_max;
     j["overlap_residual_median"] = s.overlap_residual_median;
     j["overlap_residual_p95"] = s.overlap_residual_p95;
