@@ -22,6 +22,7 @@
 #include "rangequad/field/field_io.h"
 #include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/pipeline/pipeline.h"
+#include "rangequad/pipeline/regression.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/quad/bem_check.h"
@@ -609,6 +610,80 @@ int run_check(const CheckArgs& a) {
     return check_passed(report, bem_report) ? 0 : 1;
 }
 
+// `rangequad regress [SCENES...] [--fast] [--update] [--out DIR]`: every scene through the pipeline,
+// compared with its stored expectations; exit 0 when all pass, 1 when any fails.
+struct RegressArgs {
+    std::vector<std::string> scenes;
+    std::string out = "out/regress";
+    bool fast = false;
+    bool update = false;
+    bool quiet = false;
+};
+
+CLI::App* add_regress_command(CLI::App& app, RegressArgs& a) {
+    CLI::App* cmd = app.add_subcommand(
+        "regress", "Run scenes through the whole pipeline and compare with the expectations stored with them");
+    cmd->add_option("scenes", a.scenes,
+                    "Scene files, sidecars (NAME.regress.json) or folders of them (a folder: its scenes with expectations)")
+        ->required();
+    cmd->add_flag("--fast", a.fast, "Only the scenes marked \"fast\": true");
+    cmd->add_flag("--update", a.update,
+                  "Rewrite the stored expectations from the current results (after a deliberate change), showing the diff");
+    cmd->add_option("--out", a.out, "Folder for the table (regress.json, regress.md) and the meshes (default out/regress)");
+    cmd->add_flag("-q,--quiet", a.quiet, "Print only the table's failures and the summary");
+    return cmd;
+}
+
+int run_regress(const RegressArgs& a) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.out, ec);
+    if (!std::filesystem::is_directory(a.out, ec)) throw IoError(a.out + ": cannot create the output folder");
+    const std::vector<RegressionScene> scenes = collect_regression_scenes(a.scenes, a.fast);
+    if (scenes.empty())
+        throw InputError(std::string("no scenes to run") + (a.fast ? " in the fast subset" : "") +
+                         ": a folder's scenes need a \"regress\" block or a NAME.regress.json sidecar (scenes/README.md)");
+    RegressionRunOptions ro;
+    ro.output_folder = a.out;
+    const bool tty = isatty(fileno(stderr));
+    size_t index = 0;
+    if (tty && !a.quiet)
+        ro.progress = [&](const std::string& name, const std::string& stage) {
+            std::fprintf(stderr, "\r\033[K[%zu/%zu] %s: %s", index + 1, scenes.size(), name.c_str(), stage.c_str());
+        };
+    if (!a.quiet) std::fputs(regression_table_header().c_str(), stdout);
+    std::vector<RegressionResult> results;
+    for (; index < scenes.size(); ++index) {
+        results.push_back(run_regression_scene(scenes[index], ro));
+        if (tty && !a.quiet) std::fprintf(stderr, "\r\033[K");
+        if (!a.quiet || !results.back().passed) std::fputs(regression_table_row(results.back()).c_str(), stdout);
+        std::fflush(stdout);
+    }
+    const std::string json_path = (std::filesystem::path(a.out) / "regress.json").string();
+    const std::string md_path = (std::filesystem::path(a.out) / "regress.md").string();
+    write_text_file(json_path, regression_table_json(results));
+    write_text_file(md_path, regression_table_markdown(results));
+    size_t passed = 0;
+    for (const auto& r : results) passed += r.passed;
+    std::printf("%zu of %zu scenes pass; table: %s, %s\n", passed, results.size(), md_path.c_str(), json_path.c_str());
+    if (!a.update) return passed == results.size() ? 0 : 1;
+
+    bool all_updated = true;
+    for (const auto& r : results) {
+        if (!r.figures.ran) {
+            std::printf("update: %s: left alone, its run failed (%s)\n", r.scene.name.c_str(), r.figures.error.c_str());
+            all_updated = false;
+            continue;
+        }
+        const ExpectationUpdate u = updated_expectations(r);
+        if (!u.changed()) continue;
+        std::printf("--- %s%s\n+++ %s /regress/expect\n", u.old_text.empty() ? "/dev/null" : u.file.c_str(),
+                    u.old_text.empty() ? "" : " /regress/expect", u.file.c_str());
+        for (const auto& line : u.diff) std::printf("%s\n", line.c_str());
+        write_text_file(u.file, u.new_text);
+    }
+    return all_updated ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -682,6 +757,9 @@ int main(int argc, char** argv) {
     CheckArgs ca;
     CLI::App* check = add_check_command(app, ca);
 
+    RegressArgs rga;
+    CLI::App* regress = add_regress_command(app, rga);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -705,6 +783,7 @@ int main(int argc, char** argv) {
         if (*info) return run_info(info_input, info_json);
         if (*preview) return run_preview(pa);
         if (*check) return run_check(ca);
+        if (*regress) return run_regress(rga);
     } catch (const InputError& e) {
         std::fprintf(stderr, "rangequad: error: %s\n", e.what());
         return 2;

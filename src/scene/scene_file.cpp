@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "json_fields.h"
 #include "rangequad/core/error.h"
 
 namespace rangequad {
@@ -97,37 +98,8 @@ private:
     Mat4 node_transform(const json& j, const std::string& at) const;
 };
 
-// Edit distance, for "did you mean" suggestions.
-size_t edit_distance(const std::string& a, const std::string& b) {
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-        size_t diag = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= b.size(); ++j) {
-            const size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
-            diag = up;
-        }
-    }
-    return row[b.size()];
-}
-
-std::string suggestion(const std::string& word, const std::set<std::string>& options) {
-    std::string best;
-    size_t best_d = 3;
-    for (const auto& o : options) {
-        const size_t d = edit_distance(word, o);
-        if (d < best_d) best_d = d, best = o;
-    }
-    return best.empty() ? std::string() : " (did you mean '" + best + "'?)";
-}
-
-std::string join(const std::set<std::string>& s) {
-    std::string out;
-    for (const auto& x : s) out += (out.empty() ? "" : ", ") + x;
-    return out;
-}
+using json_fields::join;
+using json_fields::suggestion;
 
 void Parser::check_keys(const json& obj, const std::set<std::string>& allowed, const std::string& at) const {
     for (auto it = obj.begin(); it != obj.end(); ++it) {
@@ -305,7 +277,9 @@ SceneFile parse_scene_json(const std::string& text, const std::string& source_na
     }
     const Parser p(source_name);
     if (!doc.is_object()) p.fail("", "a scene file must be a JSON object with a \"root\" node");
-    p.check_keys(doc, {"name", "description", "root", "acquisition", "mesh", "expect"}, "");
+    if (doc.contains("expect"))
+        p.fail("/expect", "expectations live in the \"regress\" object now: move this to /regress/expect (scenes/README.md)");
+    p.check_keys(doc, {"name", "description", "root", "acquisition", "mesh", "regress"}, "");
 
     SceneFile scene;
     scene.path = source_name;
@@ -329,12 +303,14 @@ SceneFile parse_scene_json(const std::string& text, const std::string& source_na
             scene.acquisition.margin = p.non_negative(*v, "/acquisition/margin");
     }
     json stages = json::object();
-    for (const char* k : {"mesh", "expect"})
-        if (auto it = doc.find(k); it != doc.end()) {
-            if (!it->is_object()) p.fail(std::string("/") + k, "must be an object");
-            stages[k] = *it;
-        }
+    if (auto it = doc.find("mesh"); it != doc.end()) {
+        if (!it->is_object()) p.fail("/mesh", "must be an object");
+        stages["mesh"] = *it;
+    }
     scene.stage_settings_json = stages.dump();
+    if (auto it = doc.find("regress"); it != doc.end())
+        scene.regress = parse_regression_spec(it->dump(), source_name, "/regress",
+                                              std::filesystem::path(source_name).parent_path().string());
     return scene;
 }
 

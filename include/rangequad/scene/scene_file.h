@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "rangequad/scene/regression_spec.h"
 #include "rangequad/scene/sdf.h"
 
 namespace rangequad {
@@ -21,7 +22,10 @@ struct SceneFile {
     std::string description;  // "description" field
     SdfNodePtr root;
     SceneAcquisitionSettings acquisition;
-    std::string stage_settings_json;  // the "mesh" and "expect" objects, kept verbatim for later stages
+    std::string stage_settings_json;  // the "mesh" object, kept verbatim for later stages
+    // The "regress" object: parameters and expectations for `rangequad regress` (regression_spec.h); its
+    // relative paths are resolved against the scene file's folder.
+    std::optional<RegressionSpec> regress;
 };
 
 // Parses scene JSON text; `source_name` is used in error messages. Throws InputError.

@@ -1,0 +1,42 @@
+#include "rangequad/pipeline/mesh_distance.h"
+
+#include <vector>
+
+#include <tbb/parallel_for.h>
+
+#include "rangequad/core/error.h"
+
+namespace rangequad {
+
+SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource& surface) {
+    if (!surface.has_distance())
+        throw InputError("mesh_to_surface_distance: the surface (" + surface.description() + ") has no distance");
+    // The points: vertices, then per face its edge midpoints and its centroid, in a fixed order.
+    std::vector<Vec3> points(mesh.positions.begin(), mesh.positions.end());
+    for (size_t f = 0; f < mesh.face_count(); ++f) {
+        const uint32_t n = mesh.face_size(f);
+        const uint32_t* c = mesh.face(f);
+        if (n == 0) continue;
+        Vec3 centroid = Vec3::Zero();
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t a = c[i], b = c[(i + 1) % n];
+            centroid += mesh.positions[a];
+            // Each interior edge twice (once per face): harmless for a max, a slight weight in the mean.
+            points.push_back(0.5 * (mesh.positions[a] + mesh.positions[b]));
+        }
+        points.push_back(centroid / double(n));
+    }
+    std::vector<double> d(points.size());
+    tbb::parallel_for(size_t(0), points.size(), [&](size_t i) { d[i] = (points[i] - surface.closest_point(points[i])).norm(); });
+    SurfaceDistance out;
+    out.points = points.size();
+    double sum = 0.0;
+    for (size_t i = 0; i < d.size(); ++i) {
+        sum += d[i];
+        if (d[i] > out.max) out.max = d[i], out.worst = points[i];
+    }
+    out.mean = d.empty() ? 0.0 : sum / double(d.size());
+    return out;
+}
+
+}  // namespace rangequad
