@@ -60,6 +60,9 @@ target_compile_options(rangequad_lib PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wal
 
 add_executable(rangequad tools/rangequad.cpp)
 target_link_libraries(rangequad PRIVATE rangequad_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
+# Regenerates the derived files of scenes/ (the level set and the triangle soup; scripts/make_scene_data.sh).
+add_executable(rangequad_make_scene_data tools/make_scene_data.cpp)
+target_link_libraries(rangequad_make_scene_data PRIVATE rangequad_lib)
 
 if(RANGEQUAD_BUILD_BENCHMARKS)
   add_executable(rangequad_bench tools/bench_acquire.cpp)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 #include <tbb/parallel_for.h>
 
@@ -12,6 +13,12 @@ namespace rangequad {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+
+std::string format(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
 
 // SplitMix64: a counter-based generator, so each sample's noise is a pure function of its key.
 uint64_t mix(uint64_t x) {
@@ -64,9 +71,9 @@ void add_depth_noise(RangeView& view, uint64_t seed, double sigma_px) {
 
 RangeImageSet simulate_scan_defects(RangeImageSet set, const ScanDefectOptions& o) {
     if (!(o.depth_noise >= 0.0) || !std::isfinite(o.depth_noise))
-        throw InputError("simulate_scan_defects: depth_noise must be zero or positive, got " + std::to_string(o.depth_noise));
+        throw InputError("simulate_scan_defects: depth_noise must be zero or positive, got " + format(o.depth_noise));
     if (!(o.views_within_deg >= 0.0 && o.views_within_deg <= 180.0))
-        throw InputError("simulate_scan_defects: views_within_deg must be in [0, 180], got " + std::to_string(o.views_within_deg));
+        throw InputError("simulate_scan_defects: views_within_deg must be in [0, 180], got " + format(o.views_within_deg));
     if (o.views_from) {
         if (!(o.views_from->norm() > 0.0)) throw InputError("simulate_scan_defects: views_from must be a non-zero vector");
         const Vec3 from = o.views_from->normalized();
@@ -77,7 +84,7 @@ RangeImageSet simulate_scan_defects(RangeImageSet set, const ScanDefectOptions& 
             if (-v.camera.forward().normalized().dot(from) >= cos_limit - 1e-12) kept.push_back(std::move(v));
         }
         if (kept.empty())
-            throw InputError("simulate_scan_defects: no view stands within " + std::to_string(o.views_within_deg) +
+            throw InputError("simulate_scan_defects: no view stands within " + format(o.views_within_deg) +
                              " degrees of the views_from direction");
         for (size_t i = 0; i < kept.size(); ++i) kept[i].view_index = int(i);
         set.views = std::move(kept);

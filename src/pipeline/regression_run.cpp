@@ -97,7 +97,8 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
                 set = acquire_range_images(*loaded.source, ao);
                 source = std::move(loaded.source);
             }
-            if (p.depth_noise > 0.0 || p.views_from) {
+            const bool simulated_scan = p.depth_noise > 0.0 || p.views_from.has_value();
+            if (simulated_scan) {
                 ScanDefectOptions so;
                 so.depth_noise = p.depth_noise;
                 so.seed = p.noise_seed;
@@ -111,7 +112,9 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
             po.param.target_quads = p.quads.value_or(0.0);
             po.check.require_closed = scene.spec.expect.closed;
             po.progress = stage;
-            const MeshedAtlas m = mesh_range_images(set, source.get(), po);
+            // A simulated scan is meshed as a real one would be, from its range images alone (positions not
+            // snapped onto the true surface, which a scanner does not have); the distance still uses it.
+            const MeshedAtlas m = mesh_range_images(set, simulated_scan ? nullptr : source.get(), po);
             const MeshReport& rep = m.report;
             f.ran = true;
             f.quad_size = m.parametrized.param.quad_size;
