@@ -434,3 +434,20 @@ TEST(ScanDefects, KeepsTheViewsFromOneSideAndAddsSeededNoise) {
     EXPECT_EQ(error_of([&] { simulate_scan_defects(set, {0.0, 1, Vec3(0.3, 0.2, 1), 10.0}); }),
               "simulate_scan_defects: no view stands within 10 degrees of the views_from direction");
 }
+
+// The resolution the runner and `rangequad mesh` choose when no one sets it: for a unit sphere and 3000 quads,
+// H = sqrt(4 pi / 3000), 4 pixels per quad edge across the bounds plus margins: 2.2 / (H / 4) + 1 = 137 px.
+TEST(QuadResolution, FollowsTheQuadSizeFromTheEstimatedArea) {
+    const CsgSource sphere(make_sphere(1.0), "sphere");
+    const double h = std::sqrt(4.0 * M_PI / 3000.0);
+    const QuadResolution q = resolution_for_quads(sphere, AcquisitionOptions{}, 0.0, 3000.0);
+    EXPECT_NEAR(q.area, 4.0 * M_PI, 0.05 * 4.0 * M_PI);
+    EXPECT_NEAR(q.quad_size, h, 0.03 * h);
+    EXPECT_NEAR(q.resolution, 2.2 / (h / 4.0) + 1.0, 4.0);
+    // A quad size wins over the count; the result stays within [32, 512].
+    EXPECT_EQ(resolution_for_quads(sphere, AcquisitionOptions{}, 0.13, 3000.0).resolution, 69);  // ceil(2.2 / 0.0325 + 1)
+    EXPECT_EQ(resolution_for_quads(sphere, AcquisitionOptions{}, 10.0, 0.0).resolution, 32);
+    EXPECT_EQ(resolution_for_quads(sphere, AcquisitionOptions{}, 0.0001, 0.0).resolution, 512);
+    EXPECT_EQ(error_of([&] { resolution_for_quads(sphere, AcquisitionOptions{}, 0.0, 0.0); }),
+              "resolution_for_quads: give a positive quad_size or quads");
+}

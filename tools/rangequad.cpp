@@ -197,9 +197,6 @@ struct QuadTarget {
     double quads = 0.0;
 };
 
-// Pixels per quad edge when the resolution is chosen for the quads: the parametrization refuses below 3.
-constexpr double kAutoPixelsPerQuad = 4.0;
-
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
                                   const QuadTarget* auto_resolution = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
@@ -230,12 +227,10 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());
     if (auto_resolution && !a.resolution && !scene.acquisition.resolution) {
         // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
-        AcquisitionOptions probe = ao;
-        probe.resolution = 64;
-        const double area = estimate_surface_area(acquire_range_images(*scene.source, probe));
-        const double quads = auto_resolution->quads > 0.0 ? auto_resolution->quads : ParamOptions{}.target_quads;
-        const double h = auto_resolution->quad_size > 0.0 ? auto_resolution->quad_size : std::sqrt(area / quads);
-        ao.resolution = std::clamp(resolution_for_pixel_spacing(scene.source->bounds(), h / kAutoPixelsPerQuad, ao.margin), 32, 512);
+        const QuadResolution q = resolution_for_quads(*scene.source, ao, auto_resolution->quad_size,
+                                                      auto_resolution->quads > 0.0 ? auto_resolution->quads : kDefaultTargetQuads);
+        ao.resolution = q.resolution;
+        const double h = q.quad_size, area = q.area;
         if (!a.quiet)
             std::printf("resolution: %d px across, for quads of size %.4g (%.4g units of area, about %.0f quads; --resolution sets it)\n",
                         ao.resolution, h, area, area / (h * h));

@@ -1,5 +1,6 @@
 #include "rangequad/acquire/acquire.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -188,6 +189,21 @@ int resolution_for_pixel_spacing(const Box3& bounds, double spacing, double marg
     if (!(spacing > 0.0) || bounds.isEmpty()) return 2;
     const double across = bounds.sizes().maxCoeff() * (1.0 + 2.0 * margin) / spacing + 1.0;
     return int(std::min(1e9, std::max(2.0, std::ceil(across))));
+}
+
+QuadResolution resolution_for_quads(const SceneSource& source, const AcquisitionOptions& options, double quad_size,
+                                    double quads, double pixels_per_quad) {
+    if (!(quad_size > 0.0) && !(quads > 0.0))
+        throw InputError("resolution_for_quads: give a positive quad_size or quads");
+    if (!(pixels_per_quad > 0.0)) throw InputError("resolution_for_quads: pixels_per_quad must be positive");
+    AcquisitionOptions probe = options;
+    probe.resolution = 64;
+    probe.progress = nullptr;
+    QuadResolution r;
+    r.area = estimate_surface_area(acquire_range_images(source, probe));
+    r.quad_size = quad_size > 0.0 ? quad_size : std::sqrt(r.area / quads);
+    r.resolution = std::clamp(resolution_for_pixel_spacing(source.bounds(), r.quad_size / pixels_per_quad, options.margin), 32, 512);
+    return r;
 }
 
 }  // namespace rangequad

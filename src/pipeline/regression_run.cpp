@@ -16,9 +16,6 @@
 namespace rangequad {
 namespace {
 
-// `rangequad mesh`'s default resolution (quads need about 3 pixels each).
-constexpr int kDefaultResolution = 128;
-
 std::string file_safe(const std::string& name) {
     std::string out;
     for (char c : name) out += (std::isalnum((unsigned char)c) || c == '-' || c == '_' || c == '.') ? c : '_';
@@ -83,15 +80,18 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
                 set = read_range_images(scene.input);
             } else {
                 // Spec parameters over the scene's own settings over `rangequad mesh`'s defaults.
-                LoadedScene loaded = load_scene(scene.input, load_options(p, p.resolution.value_or(kDefaultResolution)));
+                LoadedScene loaded = load_scene(scene.input, load_options(p, p.resolution.value_or(AcquisitionOptions{}.resolution)));
                 AcquisitionOptions ao;
-                ao.resolution = kDefaultResolution;
                 if (loaded.acquisition.views) ao.views = *loaded.acquisition.views;
                 if (loaded.acquisition.resolution) ao.resolution = *loaded.acquisition.resolution;
                 if (loaded.acquisition.margin) ao.margin = *loaded.acquisition.margin;
                 if (p.views) ao.views = *p.views;
                 if (p.resolution) ao.resolution = *p.resolution;
                 if (p.margin) ao.margin = *p.margin;
+                if (!p.resolution && !loaded.acquisition.resolution)  // as `rangequad mesh` chooses it
+                    ao.resolution = resolution_for_quads(*loaded.source, ao, p.quad_size.value_or(0.0),
+                                                         p.quads.value_or(kDefaultTargetQuads))
+                                        .resolution;
                 f.views = ao.views;
                 f.resolution = ao.resolution;
                 set = acquire_range_images(*loaded.source, ao);

@@ -59,4 +59,17 @@ double estimate_surface_area(const RangeImageSet& set);
 // `margin` (see orthographic_view_camera), at least 2.
 int resolution_for_pixel_spacing(const Box3& bounds, double spacing, double margin);
 
+// The resolution to render at for quads of a given size, when nothing else sets it (`rangequad param` and
+// `mesh`, `rangequad regress`): the quad size is `quad_size`, or when that is 0, sqrt(area / quads) with the
+// area estimated from a 64 px rendering with `options`' views and margin; the resolution gives
+// `pixels_per_quad` pixel spacings per quad edge (the parametrization refuses below 3), clamped to
+// [32, 512]. Throws InputError when neither quad_size nor quads is positive, and what acquisition throws.
+struct QuadResolution {
+    int resolution = 0;
+    double quad_size = 0.0;
+    double area = 0.0;  // the estimate
+};
+QuadResolution resolution_for_quads(const SceneSource& source, const AcquisitionOptions& options, double quad_size,
+                                    double quads, double pixels_per_quad = 4.0);
+
 }  // namespace rangequad

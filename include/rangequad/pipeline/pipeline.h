@@ -14,6 +14,9 @@
 
 namespace rangequad {
 
+// The quad count the parametrization aims at when none is given (ParamOptions::target_quads = 0 means this).
+constexpr double kDefaultTargetQuads = 3000.0;
+
 struct PipelineOptions {
     AtlasOptions atlas;
     AtlasFieldOptions field;

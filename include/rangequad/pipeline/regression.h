@@ -86,7 +86,7 @@ struct RegressionRunOptions {
 };
 
 // Runs one scene: load (spec parameters over the scene's own settings over `rangequad mesh`'s defaults: 26
-// views, 128 px, 3000 quads), render, simulate scan defects, atlas, field, parametrization, quads, check,
+// views, 3000 quads, the resolution chosen for the quads by resolution_for_quads), render, simulate scan defects, atlas, field, parametrization, quads, check,
 // distance to the true surface (the spec's reference mesh, else the source when it has a distance), and
 // compares. Never throws for a failing scene: errors become the result's "run" check.
 RegressionResult run_regression_scene(const RegressionScene& scene, const RegressionRunOptions& options = {});
