@@ -87,7 +87,7 @@ TEST_F(RegressCli, FailsOnAWrongExpectationAndUpdateRewritesIt) {
     std::ofstream(path("torus_wrong.json"), std::ios::binary) << text;
     const CliResult r = run("--threads 2 regress " + path("torus_wrong.json") + " --out " + path("out"));
     EXPECT_EQ(r.code, 1) << r.out << r.err;
-    EXPECT_NE(r.out.find("FAIL  genus: [1] (expected [2])"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("FAIL    genus: [1] (expected [2])"), std::string::npos) << r.out;
     const auto j = nlohmann::json::parse(read(path("out/regress.json")));
     ASSERT_EQ(j["scenes"].size(), 1u);
     EXPECT_FALSE(j["scenes"][0]["passed"].get<bool>());

@@ -63,15 +63,15 @@ Cells cells(const RegressionResult& r) {
 
 std::string regression_table_header() {
     char b[256];
-    std::snprintf(b, sizeof b, "%-22s %5s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-4s  %s\n", "scene", "px", "quads",
-                  "valid", "comp", "genus", "sing", "angles", "good", "dist/H", "seconds", "", "why");
+    std::snprintf(b, sizeof b, "%-22s %5s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-6s  %s\n", "scene", "px", "quads",
+                  "valid", "comp", "genus", "sing", "angles", "good", "dist/H", "seconds", "result", "why");
     return b;
 }
 
 std::string regression_table_row(const RegressionResult& r) {
     const Cells c = cells(r);
     char b[256];
-    std::snprintf(b, sizeof b, "%-22s %5s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-4s  ", r.scene.name.c_str(), c.px.c_str(),
+    std::snprintf(b, sizeof b, "%-22s %5s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-6s  ", r.scene.name.c_str(), c.px.c_str(),
                   c.quads.c_str(), c.valid.c_str(), c.comp.c_str(), c.genus.c_str(), c.sing.c_str(), c.angles.c_str(),
                   c.good.c_str(), c.dist.c_str(), c.seconds.c_str(), c.result.c_str());
     return std::string(b) + c.why + "\n";
