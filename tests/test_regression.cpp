@@ -65,6 +65,7 @@ protected:
 RegressionFigures torus_figures() {
     RegressionFigures f;
     f.ran = true;
+    f.method = "param";
     f.resolution = 40;
     f.views = 26;
     f.quad_size = 0.25;
@@ -93,6 +94,7 @@ const char* kTorusScene = R"({
     "resolution": 40,
     "quads": 200,
     "expect": {
+      "method": "param",
       "valid": true,
       "_note": "kept as written",
       "components": 1,
@@ -124,6 +126,9 @@ TEST(RegressionSpec, ParsesParametersAndExpectations) {
     EXPECT_TRUE(r.has_expect);
     EXPECT_TRUE(r.expect.valid);
     EXPECT_TRUE(r.expect.closed);
+    EXPECT_EQ(r.expect.method, "param");
+    EXPECT_EQ(r.parameters.method, "auto");
+    EXPECT_FALSE(r.parameters.max_param_samples);
     EXPECT_EQ(r.expect.components, 1);
     EXPECT_EQ(*r.expect.genus, std::vector<int>{1});
     EXPECT_FALSE(r.expect.quads_target);
@@ -151,7 +156,7 @@ TEST(RegressionSpec, ParsesParametersAndExpectations) {
 TEST(RegressionSpec, ErrorsNameTheFileAndTheField) {
     EXPECT_EQ(spec_error(R"({"resolution": 40, "expct": {}})"),
               "s.json: /regress/expct: unknown field 'expct' (did you mean 'expect'?); allowed here: expect, fast, grid, iso, "
-              "margin, quad_size, quads, reference, repair, resolution, scan, views");
+              "margin, max_param_samples, method, quad_size, quads, reference, repair, resolution, scan, views");
     EXPECT_EQ(spec_error(R"({"expect": {"quads": {"relative_tolerance": -1}}, "quads": 10})"),
               "s.json: /regress/expect/quads/relative_tolerance: must be in [0, 1e+06], got -1");
     EXPECT_EQ(spec_error(R"({"expect": {"genus": [1, 0.5]}})"), "s.json: /regress/expect/genus/1: must be an integer, got 0.5");
@@ -164,9 +169,11 @@ TEST(RegressionSpec, ErrorsNameTheFileAndTheField) {
               "s.json: /regress/scan/within_deg: needs 'views_from' (the direction the views are counted from)");
     EXPECT_EQ(spec_error(R"({"expect": {"corner_angles": {"min_deg": 100, "max_deg": 80}}})"),
               "s.json: /regress/expect/corner_angles: min_deg (100) is above max_deg (80)");
+    EXPECT_EQ(spec_error(R"({"expect": {"method": "voxels"}})"),
+              "s.json: /regress/expect/method: must be one of param, voxel, got 'voxels' (did you mean 'voxel'?)");
     EXPECT_EQ(spec_error(R"({"fast": "yes"})"), "s.json: /regress/fast: must be true or false, got string");
     EXPECT_EQ(spec_error(R"({"repair": "windng"})"),
-              "s.json: /regress/repair: must be one of auto, winding, none, got 'windng' (did you mean 'winding'?)");
+              "s.json: /regress/repair: must be one of auto, none, winding, got 'windng' (did you mean 'winding'?)");
     EXPECT_EQ(spec_error(R"([1])"), "s.json: /regress: must be an object, got array");
     EXPECT_EQ(error_of([] { parse_scene_json(R"({"root": {"type": "sphere", "radius": 1}, "expect": {}})", "s.json"); }),
               "s.json: /expect: expectations live in the \"regress\" object now: move this to /regress/expect (scenes/README.md)");
@@ -235,7 +242,7 @@ TEST(RegressionCompare, PassesWhatIsExpectedAndNamesWhatIsNot) {
     r.figures = torus_figures();
     r.checks = compare_with_expectations(r.figures, spec);
     for (const auto& c : r.checks) EXPECT_TRUE(c.passed) << c.name << ": " << c.measured << " vs " << c.expected;
-    EXPECT_EQ(r.checks.size(), 9u);  // valid, components, genus, quads, singular, min, max, good, distance
+    EXPECT_EQ(r.checks.size(), 10u);  // method, valid, components, genus, quads, singular, min, max, good, distance
 
     auto failing = [&](const std::function<void(RegressionFigures&)>& change) {
         RegressionFigures f = torus_figures();
@@ -248,6 +255,7 @@ TEST(RegressionCompare, PassesWhatIsExpectedAndNamesWhatIsNot) {
     using V = std::vector<std::string>;
     EXPECT_EQ(failing([](RegressionFigures& f) { f.valid = false, f.validity = "not watertight"; }), V{"valid"});
     EXPECT_EQ(failing([](RegressionFigures& f) { f.genus = {0}; }), V{"genus"});
+    EXPECT_EQ(failing([](RegressionFigures& f) { f.method = "voxel", f.fallback_reason = "invalid"; }), V{"method"});
     EXPECT_EQ(failing([](RegressionFigures& f) { f.components = 2, f.genus = {1, 0}; }), (V{"components", "genus"}));
     EXPECT_EQ(failing([](RegressionFigures& f) { f.quads = 150; }), V{});  // exactly 25% off: within
     EXPECT_EQ(failing([](RegressionFigures& f) { f.quads = 149; }), V{"quads"});
@@ -288,13 +296,14 @@ TEST(RegressionTable, RowsJsonAndMarkdownCarryTheFigures) {
     EXPECT_NE(row.find("genus: [0] (expected [1])"), std::string::npos) << row;
     const std::string md = regression_table_markdown({r});
     EXPECT_NE(md.find("0 of 1 scenes pass"), std::string::npos) << md;
-    EXPECT_NE(md.find("| torus | 40 | 180/200 | yes | 1 | 0 | 0 | 80-99 | 100% | 0.120 |"), std::string::npos) << md;
+    EXPECT_NE(md.find("| torus | 40 | param | 180/200 | yes | 1 | 0 | 0 | 80-99 | 100% | 0.120 |"), std::string::npos) << md;
     const auto j = nlohmann::json::parse(regression_table_json({r}));
     EXPECT_EQ(j["failed"], 1);
     EXPECT_EQ(j["scenes"][0]["figures"]["quads"], 180);
     EXPECT_EQ(j["scenes"][0]["figures"]["max_distance_quads"], 0.03 / 0.25);
-    EXPECT_EQ(j["scenes"][0]["checks"][2]["name"], "genus");
-    EXPECT_EQ(j["scenes"][0]["checks"][2]["passed"], false);
+    EXPECT_EQ(j["scenes"][0]["figures"]["method"], "param");
+    EXPECT_EQ(j["scenes"][0]["checks"][3]["name"], "genus");
+    EXPECT_EQ(j["scenes"][0]["checks"][3]["passed"], false);
 }
 
 TEST_F(RegressionFiles, UpdateRewritesOnlyTheExpectations) {
@@ -312,6 +321,7 @@ TEST_F(RegressionFiles, UpdateRewritesOnlyTheExpectations) {
     EXPECT_EQ(u.file, path("torus.json"));
     EXPECT_EQ(u.old_text, kTorusScene);
     const std::string expect_block = R"("expect": {
+      "method": "param",
       "valid": true,
       "_note": "kept as written",
       "components": 1,
@@ -361,7 +371,8 @@ TEST_F(RegressionFiles, UpdateAddsExpectationsWhereThereAreNone) {
         EXPECT_EQ(e["quads"]["target"], 180) << name;
         EXPECT_EQ(e["corner_angles"]["min_deg"], 80.0) << name;
         EXPECT_EQ(e["max_distance_quads"], 0.12) << name;
-        EXPECT_EQ(u.diff.size(), 6u) << name;  // all new: "+" lines only
+        EXPECT_EQ(e["method"], "param") << name;
+        EXPECT_EQ(u.diff.size(), 7u) << name;  // all new: "+" lines only
         if (std::string(name) == "mesh.obj") {
             EXPECT_EQ(u.file, path("mesh.regress.json"));
             EXPECT_EQ(j["input"], "mesh.obj");

@@ -38,6 +38,9 @@ std::vector<RegressionCheck> compare_with_expectations(const RegressionFigures& 
         out.push_back({"run", false, "a mesh", f.error.empty() ? std::string("no mesh") : f.error});
         return out;
     }
+    if (!e.method.empty())
+        out.push_back({"method", f.method == e.method, e.method,
+                       f.method + (f.fallback_reason.empty() ? std::string() : " (" + f.fallback_reason + ")")});
     out.push_back({"valid", f.valid == e.valid, e.valid ? (e.closed ? "valid" : "valid (open allowed)") : "not valid",
                    f.valid ? "valid" : f.validity});
     if (e.components)

@@ -10,6 +10,7 @@
 #include "rangequad/io/range_image_io.h"
 #include "rangequad/pipeline/mesh_distance.h"
 #include "rangequad/pipeline/pipeline.h"
+#include "rangequad/pipeline/quad_mesher.h"
 #include "rangequad/pipeline/regression.h"
 #include "rangequad/scene/load_scene.h"
 
@@ -31,8 +32,8 @@ SceneLoadOptions load_options(const RegressionParameters& p, int resolution) {
     return lo;
 }
 
-void measure_distance(const MeshedAtlas& m, const SceneSource* source, const RegressionSpec& spec, RegressionFigures& f) {
-    if (m.quads.mesh.face_count() == 0) {
+void measure_distance(const PolyMesh& mesh, const SceneSource* source, const RegressionSpec& spec, RegressionFigures& f) {
+    if (mesh.face_count() == 0) {
         f.distance_note = "no faces";
         return;
     }
@@ -52,7 +53,7 @@ void measure_distance(const MeshedAtlas& m, const SceneSource* source, const Reg
         f.distance_note = "not measurable: the source has no distance (give the spec a \"reference\" mesh)";
         return;
     }
-    const SurfaceDistance d = mesh_to_surface_distance(m.quads.mesh, *surface);
+    const SurfaceDistance d = mesh_to_surface_distance(mesh, *surface);
     f.max_distance = d.max;
     f.mean_distance = d.mean;
 }
@@ -112,12 +113,16 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
             po.param.target_quads = p.quads.value_or(0.0);
             po.check.require_closed = scene.spec.expect.closed;
             po.progress = stage;
+            const MeshMethod method = parse_mesh_method(p.method);
+            if (method == MeshMethod::Auto) po.max_param_samples = p.max_param_samples.value_or(kDefaultMaxParamSamples);
             // A simulated scan is meshed as a real one would be, from its range images alone (positions not
             // snapped onto the true surface, which a scanner does not have); the distance still uses it.
-            const MeshedAtlas m = mesh_range_images(set, simulated_scan ? nullptr : source.get(), po);
+            const QuadMeshResult m = mesh_quads(set, simulated_scan ? nullptr : source.get(), po, method);
             const MeshReport& rep = m.report;
             f.ran = true;
-            f.quad_size = m.parametrized.param.quad_size;
+            f.method = to_string(m.method_used);
+            f.fallback_reason = m.fallback_reason;
+            f.quad_size = m.quad_size;
             f.valid = rep.validity.valid;
             f.validity = validity_summary(rep);
             f.faces = rep.faces;
@@ -133,10 +138,10 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
             f.max_corner_deg = rep.quad_corner_angles_deg.max;
             f.good_corner_fraction = rep.good_corner_fraction;
             stage("distance");
-            measure_distance(m, source.get(), scene.spec, f);
+            measure_distance(m.mesh, source.get(), scene.spec, f);
             if (!options.output_folder.empty()) {
                 const std::string path = (std::filesystem::path(options.output_folder) / (file_safe(scene.name) + ".obj")).string();
-                write_poly_mesh(m.quads.mesh, path);
+                write_poly_mesh(m.mesh, path);
                 f.mesh_path = path;
             }
         } catch (const std::bad_alloc&) {

@@ -19,7 +19,7 @@ std::string genus_text(const RegressionFigures& f) {
 
 // The figures of a row, as text cells (the same in the terminal and in Markdown).
 struct Cells {
-    std::string px, quads, valid, comp, genus, sing, angles, good, dist, seconds, result, why;
+    std::string px, method, quads, valid, comp, genus, sing, angles, good, dist, seconds, result, why;
 };
 
 Cells cells(const RegressionResult& r) {
@@ -32,12 +32,13 @@ Cells cells(const RegressionResult& r) {
     c.seconds = b;
     c.px = f.resolution ? std::to_string(f.resolution) : "-";
     if (!f.ran) {
-        c.quads = c.valid = c.comp = c.genus = c.sing = c.angles = c.good = c.dist = "-";
+        c.method = c.quads = c.valid = c.comp = c.genus = c.sing = c.angles = c.good = c.dist = "-";
         return c;
     }
     if (f.quads_target) std::snprintf(b, sizeof b, "%zu/%.0f", f.quads, *f.quads_target);
     else std::snprintf(b, sizeof b, "%zu", f.quads);
     c.quads = b;
+    c.method = f.method;
     c.valid = f.valid ? "yes" : "no";
     c.comp = std::to_string(f.components);
     c.genus = genus_text(f);
@@ -63,16 +64,16 @@ Cells cells(const RegressionResult& r) {
 
 std::string regression_table_header() {
     char b[256];
-    std::snprintf(b, sizeof b, "%-22s %5s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-6s  %s\n", "scene", "px", "quads",
-                  "valid", "comp", "genus", "sing", "angles", "good", "dist/H", "seconds", "result", "why");
+    std::snprintf(b, sizeof b, "%-22s %5s %-6s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-6s  %s\n", "scene", "px", "method",
+                  "quads", "valid", "comp", "genus", "sing", "angles", "good", "dist/H", "seconds", "result", "why");
     return b;
 }
 
 std::string regression_table_row(const RegressionResult& r) {
     const Cells c = cells(r);
     char b[256];
-    std::snprintf(b, sizeof b, "%-22s %5s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-6s  ", r.scene.name.c_str(), c.px.c_str(),
-                  c.quads.c_str(), c.valid.c_str(), c.comp.c_str(), c.genus.c_str(), c.sing.c_str(), c.angles.c_str(),
+    std::snprintf(b, sizeof b, "%-22s %5s %-6s %10s %5s %4s %-9s %4s %7s %5s %6s %7s  %-6s  ", r.scene.name.c_str(), c.px.c_str(),
+                  c.method.c_str(), c.quads.c_str(), c.valid.c_str(), c.comp.c_str(), c.genus.c_str(), c.sing.c_str(), c.angles.c_str(),
                   c.good.c_str(), c.dist.c_str(), c.seconds.c_str(), c.result.c_str());
     return std::string(b) + c.why + "\n";
 }
@@ -90,12 +91,12 @@ std::string regression_table_markdown(const std::vector<RegressionResult>& resul
     char b[160];
     std::snprintf(b, sizeof b, "%zu of %zu scenes pass (%.0f s).\n\n", passed, results.size(), seconds);
     s += b;
-    s += "| scene | px | quads / target | valid | components | genus | singular vertices | corner angles (deg) | "
+    s += "| scene | px | method | quads / target | valid | components | genus | singular vertices | corner angles (deg) | "
          "corners in [70, 110] | max distance / quad size | seconds | result | why |\n";
-    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : results) {
         const Cells c = cells(r);
-        s += "| " + escape(r.scene.name) + " | " + c.px + " | " + c.quads + " | " + c.valid + " | " + c.comp + " | " +
+        s += "| " + escape(r.scene.name) + " | " + c.px + " | " + c.method + " | " + c.quads + " | " + c.valid + " | " + c.comp + " | " +
              c.genus + " | " + c.sing + " | " + c.angles + " | " + c.good + " | " + c.dist + " | " + c.seconds + " | **" +
              c.result + "** | " + escape(c.why) + " |\n";
     }
@@ -117,6 +118,8 @@ std::string regression_table_json(const std::vector<RegressionResult>& results) 
         fig["views"] = f.views;
         fig["resolution"] = f.resolution;
         if (f.ran) {
+            fig["method"] = f.method;
+            if (!f.fallback_reason.empty()) fig["fallback_reason"] = f.fallback_reason;
             fig["quad_size"] = f.quad_size;
             if (f.quads_target) fig["quads_target"] = *f.quads_target;
             fig["quads"] = f.quads;

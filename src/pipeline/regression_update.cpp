@@ -129,6 +129,7 @@ ojson new_expectations(const ojson& old, bool had_expect, const RegressionFigure
     ojson keys = old;
     if (!had_expect) {
         keys = ojson::object();
+        keys["method"] = nullptr;
         keys["valid"] = nullptr;
         if (!spec.expect.closed) keys["closed"] = false, keys["boundary_loops"] = nullptr;
         keys["components"] = nullptr;
@@ -143,6 +144,7 @@ ojson new_expectations(const ojson& old, bool had_expect, const RegressionFigure
         const std::string& k = it.key();
         const ojson& o = it.value();
         if (k == "valid") out[k] = f.valid;
+        else if (k == "method") out[k] = f.method;
         else if (k == "components") out[k] = f.components;
         else if (k == "genus") {
             if (genus_known) out[k] = f.genus;

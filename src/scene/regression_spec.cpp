@@ -15,6 +15,13 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using json_fields::Reader;
 
+std::string one_of(const Reader& r, const json& j, const std::string& at, const std::set<std::string>& names) {
+    const std::string v = r.string(j, at);
+    if (!names.count(v))
+        r.fail(at, "must be one of " + json_fields::join(names) + ", got '" + v + "'" + json_fields::suggestion(v, names));
+    return v;
+}
+
 CountExpectation count_expectation(const Reader& r, const json& j, const std::string& at) {
     r.object(j, at);
     r.check_keys(j, {"target", "tolerance"}, at);
@@ -28,12 +35,13 @@ CountExpectation count_expectation(const Reader& r, const json& j, const std::st
 
 RegressionExpectations expectations(const Reader& r, const json& j, const std::string& at) {
     r.object(j, at);
-    r.check_keys(j, {"valid", "closed", "components", "genus", "quads", "singular_vertices", "boundary_loops",
+    r.check_keys(j, {"valid", "closed", "method", "components", "genus", "quads", "singular_vertices", "boundary_loops",
                      "corner_angles", "max_distance_quads"},
                  at);
     RegressionExpectations e;
     if (auto it = j.find("valid"); it != j.end()) e.valid = r.boolean(*it, at + "/valid");
     if (auto it = j.find("closed"); it != j.end()) e.closed = r.boolean(*it, at + "/closed");
+    if (auto it = j.find("method"); it != j.end()) e.method = one_of(r, *it, at + "/method", {"param", "voxel"});
     if (auto it = j.find("components"); it != j.end()) e.components = int(r.integer(*it, at + "/components", 0, 1000000));
     if (auto it = j.find("genus"); it != j.end()) {
         if (!it->is_array()) r.fail(at + "/genus", "must be an array with one genus per component, e.g. [1] or [0, 0]");
@@ -101,8 +109,8 @@ std::string resolve(const std::string& base_folder, const std::string& relative)
 
 RegressionSpec spec_from(const Reader& r, const json& j, const std::string& at, const std::string& base_folder) {
     r.object(j, at);
-    r.check_keys(j, {"fast", "views", "resolution", "margin", "quads", "quad_size", "repair", "grid", "iso", "scan",
-                     "reference", "expect"},
+    r.check_keys(j, {"fast", "views", "resolution", "margin", "quads", "quad_size", "method", "max_param_samples", "repair",
+                     "grid", "iso", "scan", "reference", "expect"},
                  at);
     RegressionSpec s;
     RegressionParameters& p = s.parameters;
@@ -115,13 +123,10 @@ RegressionSpec spec_from(const Reader& r, const json& j, const std::string& at, 
         if (p.quads) r.fail(at + "/quad_size", "give 'quads' or 'quad_size', not both");
         p.quad_size = r.positive(*it, at + "/quad_size");
     }
-    if (auto it = j.find("repair"); it != j.end()) {
-        p.repair = r.string(*it, at + "/repair");
-        const std::set<std::string> modes = {"auto", "winding", "none"};
-        if (!modes.count(p.repair))
-            r.fail(at + "/repair", "must be one of auto, winding, none, got '" + p.repair + "'" +
-                                       json_fields::suggestion(p.repair, modes));
-    }
+    if (auto it = j.find("method"); it != j.end()) p.method = one_of(r, *it, at + "/method", {"auto", "param", "voxel"});
+    if (auto it = j.find("max_param_samples"); it != j.end())
+        p.max_param_samples = size_t(r.integer(*it, at + "/max_param_samples", 0, 1LL << 40));
+    if (auto it = j.find("repair"); it != j.end()) p.repair = one_of(r, *it, at + "/repair", {"auto", "winding", "none"});
     if (auto it = j.find("grid"); it != j.end()) p.grid = r.string(*it, at + "/grid");
     if (auto it = j.find("iso"); it != j.end()) p.iso = r.number(*it, at + "/iso");
     if (auto it = j.find("scan"); it != j.end()) scan_parameters(r, *it, at + "/scan", p);

@@ -56,14 +56,20 @@ struct ParamOptions {
     // Target edge length of the output quads in scene units; 0 derives it from target_quads.
     double quad_size = 0.0;
     // Approximate number of quads wanted: quad_size = sqrt(surface area / target_quads). Used when quad_size
-    // is 0; 0 as well means the default, 3000.
-    double target_quads = 0.0;
+    // is 0 (0 here too means 3000).
+    double target_quads = 3000.0;
     // Penalty weight omega of the cross-image consistency term, relative to the energy of a unit gradient
     // error over the same area (dimensionless; the result is insensitive to it over a decade).
     double omega = 300.0;
     // Smallest quad size accepted, in pixel footprints of the images.
     double min_pixels_per_quad = 3.0;
     bool round_integers = true;   // false: the relaxed (continuous) solution, for diagnosis
+    // MIQ's local stiffening: while triangles are flipped, at most this many re-solves, each adding to
+    // every triangle's gradient weight stiffening_rate times its relative gradient error (at most
+    // stiffening_cap). 0 turns it off. Each pass costs a solve.
+    int stiffening_passes = 3;
+    double stiffening_rate = 1.0;
+    double stiffening_cap = 4.0;
 };
 
 struct ParamStats {
@@ -78,8 +84,10 @@ struct ParamStats {
     size_t integer_variables = 0;         // given to the solver, and of those free after elimination
     size_t integer_variables_free = 0;
     int rounding_rounds = 0;
-    double energy = 0.0;
+    double energy = 0.0;                  // of the last solve, with the stiffening's raised weights
     size_t flipped_triangles = 0;         // negative parametric area (orientation against the surface's)
+    size_t flipped_before_stiffening = 0; // ... after the first solve
+    int stiffening_passes = 0;            // re-solves run by the local stiffening
     double overlap_residual_median = 0.0, overlap_residual_p95 = 0.0, overlap_residual_max = 0.0;  // quad units
     double seam_residual_max = 0.0;       // distance of a transition translation from an integer
     double angle_distortion_median_deg = 0.0, angle_distortion_p95_deg = 0.0;

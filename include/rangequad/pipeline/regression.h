@@ -39,6 +39,8 @@ std::vector<RegressionScene> collect_regression_scenes(const std::vector<std::st
 struct RegressionFigures {
     bool ran = false;       // the pipeline produced a mesh
     std::string error;      // why not (the exception's message)
+    std::string method;     // which made the mesh: "param" or "voxel"
+    std::string fallback_reason;  // why auto fell back to voxel quads ("" when it did not)
     int views = 0, resolution = 0;
     double quad_size = 0.0;
     std::optional<double> quads_target;  // the quads parameter, when the scene gives one
@@ -79,6 +81,9 @@ struct RegressionResult {
 // The checks of `spec.expect` against `figures` (a run that produced no mesh fails one "run" check).
 std::vector<RegressionCheck> compare_with_expectations(const RegressionFigures& figures, const RegressionSpec& spec);
 
+// `rangequad mesh --method auto`'s default --max-param-samples.
+constexpr size_t kDefaultMaxParamSamples = 150000;
+
 struct RegressionRunOptions {
     std::string output_folder;  // meshes go here as NAME.obj (also invalid ones); "" writes none
     // Called from the calling thread before each stage: (scene name, stage: "render", "atlas", "field", ...).
@@ -86,7 +91,8 @@ struct RegressionRunOptions {
 };
 
 // Runs one scene: load (spec parameters over the scene's own settings over `rangequad mesh`'s defaults: 26
-// views, 3000 quads, the resolution chosen for the quads by resolution_for_quads), render, simulate scan defects, atlas, field, parametrization, quads, check,
+// views, 3000 quads, the resolution chosen for the quads by resolution_for_quads, method auto with at most
+// kDefaultMaxParamSamples samples for the parametrization), render, simulate scan defects, atlas, field, parametrization, quads, check,
 // distance to the true surface (the spec's reference mesh, else the source when it has a distance), and
 // compares. Never throws for a failing scene: errors become the result's "run" check.
 RegressionResult run_regression_scene(const RegressionScene& scene, const RegressionRunOptions& options = {});

@@ -19,6 +19,11 @@ struct RegressionParameters {
     std::optional<double> margin;
     std::optional<double> quads;      // approximate quad count (the parametrization's target)
     std::optional<double> quad_size;  // or the quad edge length, in scene units (not both)
+    // How `rangequad mesh` makes the quads: "auto" (the parametrization, voxel quads where it fails; the
+    // default), "param" or "voxel"; and auto's limit on range-image samples for trying the parametrization
+    // (unset: the CLI's default, 0: none).
+    std::string method = "auto";
+    std::optional<size_t> max_param_samples;
     // Input options (as the CLI's): mesh repair "auto" / "winding" / "none" (empty: auto), VDB grid and iso.
     std::string repair;
     std::string grid;
@@ -43,6 +48,7 @@ struct CountExpectation {
 struct RegressionExpectations {
     bool valid = true;     // the mesh passes the mesh check
     bool closed = true;    // ... including watertightness (false: an open surface is meant, boundaries allowed)
+    std::string method;    // "param" or "voxel": the method that must have made the mesh ("": either)
     std::optional<int> components;
     std::optional<std::vector<int>> genus;  // one per component, in any order (compared as sorted lists)
     // Quad count within relative_tolerance of target; the target defaults to the `quads` parameter.
