@@ -25,6 +25,7 @@
 #include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/pipeline/pipeline.h"
 #include "rangequad/pipeline/quad_mesher.h"
+#include "rangequad/pipeline/regression.h"
 #include "rangequad/io/mesh_preview.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
@@ -204,9 +205,6 @@ struct QuadTarget {
     double quads = 0.0;
 };
 
-// Pixels per quad edge when the resolution is chosen for the quads: the parametrization refuses below 3.
-constexpr double kAutoPixelsPerQuad = 4.0;
-
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
                                   const QuadTarget* auto_resolution = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
@@ -237,12 +235,10 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());
     if (auto_resolution && !a.resolution && !scene.acquisition.resolution) {
         // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
-        AcquisitionOptions probe = ao;
-        probe.resolution = 64;
-        const double area = estimate_surface_area(acquire_range_images(*scene.source, probe));
-        const double quads = auto_resolution->quads > 0.0 ? auto_resolution->quads : ParamOptions{}.target_quads;
-        const double h = auto_resolution->quad_size > 0.0 ? auto_resolution->quad_size : std::sqrt(area / quads);
-        ao.resolution = std::clamp(resolution_for_pixel_spacing(scene.source->bounds(), h / kAutoPixelsPerQuad, ao.margin), 32, 512);
+        const QuadResolution q = resolution_for_quads(*scene.source, ao, auto_resolution->quad_size,
+                                                      auto_resolution->quads > 0.0 ? auto_resolution->quads : kDefaultTargetQuads);
+        ao.resolution = q.resolution;
+        const double h = q.quad_size, area = q.area;
         if (!a.quiet)
             std::printf("resolution: %d px across, for quads of size %.4g (%.4g units of area, about %.0f quads; --resolution sets it)\n",
                         ao.resolution, h, area, area / (h * h));
@@ -725,6 +721,80 @@ int run_check(const CheckArgs& a) {
     return check_passed(report, bem_report) ? 0 : 1;
 }
 
+// `rangequad regress [SCENES...] [--fast] [--update] [--out DIR]`: every scene through the pipeline,
+// compared with its stored expectations; exit 0 when all pass, 1 when any fails.
+struct RegressArgs {
+    std::vector<std::string> scenes;
+    std::string out = "out/regress";
+    bool fast = false;
+    bool update = false;
+    bool quiet = false;
+};
+
+CLI::App* add_regress_command(CLI::App& app, RegressArgs& a) {
+    CLI::App* cmd = app.add_subcommand(
+        "regress", "Run scenes through the whole pipeline and compare with the expectations stored with them");
+    cmd->add_option("scenes", a.scenes,
+                    "Scene files, sidecars (NAME.regress.json) or folders of them (a folder: its scenes with expectations)")
+        ->required();
+    cmd->add_flag("--fast", a.fast, "Only the scenes marked \"fast\": true");
+    cmd->add_flag("--update", a.update,
+                  "Rewrite the stored expectations from the current results (after a deliberate change), showing the diff");
+    cmd->add_option("--out", a.out, "Folder for the table (regress.json, regress.md) and the meshes (default out/regress)");
+    cmd->add_flag("-q,--quiet", a.quiet, "Print only the table's failures and the summary");
+    return cmd;
+}
+
+int run_regress(const RegressArgs& a) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.out, ec);
+    if (!std::filesystem::is_directory(a.out, ec)) throw IoError(a.out + ": cannot create the output folder");
+    const std::vector<RegressionScene> scenes = collect_regression_scenes(a.scenes, a.fast);
+    if (scenes.empty())
+        throw InputError(std::string("no scenes to run") + (a.fast ? " in the fast subset" : "") +
+                         ": a folder's scenes need a \"regress\" block or a NAME.regress.json sidecar (scenes/README.md)");
+    RegressionRunOptions ro;
+    ro.output_folder = a.out;
+    const bool tty = isatty(fileno(stderr));
+    size_t index = 0;
+    if (tty && !a.quiet)
+        ro.progress = [&](const std::string& name, const std::string& stage) {
+            std::fprintf(stderr, "\r\033[K[%zu/%zu] %s: %s", index + 1, scenes.size(), name.c_str(), stage.c_str());
+        };
+    if (!a.quiet) std::fputs(regression_table_header().c_str(), stdout);
+    std::vector<RegressionResult> results;
+    for (; index < scenes.size(); ++index) {
+        results.push_back(run_regression_scene(scenes[index], ro));
+        if (tty && !a.quiet) std::fprintf(stderr, "\r\033[K");
+        if (!a.quiet || !results.back().passed) std::fputs(regression_table_row(results.back()).c_str(), stdout);
+        std::fflush(stdout);
+    }
+    const std::string json_path = (std::filesystem::path(a.out) / "regress.json").string();
+    const std::string md_path = (std::filesystem::path(a.out) / "regress.md").string();
+    write_text_file(json_path, regression_table_json(results));
+    write_text_file(md_path, regression_table_markdown(results));
+    size_t passed = 0;
+    for (const auto& r : results) passed += r.passed;
+    std::printf("%zu of %zu scenes pass; table: %s, %s\n", passed, results.size(), md_path.c_str(), json_path.c_str());
+    if (!a.update) return passed == results.size() ? 0 : 1;
+
+    bool all_updated = true;
+    for (const auto& r : results) {
+        if (!r.figures.ran) {
+            std::printf("update: %s: left alone, its run failed (%s)\n", r.scene.name.c_str(), r.figures.error.c_str());
+            all_updated = false;
+            continue;
+        }
+        const ExpectationUpdate u = updated_expectations(r);
+        if (!u.changed()) continue;
+        std::printf("--- %s%s\n+++ %s /regress/expect\n", u.old_text.empty() ? "/dev/null" : u.file.c_str(),
+                    u.old_text.empty() ? "" : " /regress/expect", u.file.c_str());
+        for (const auto& line : u.diff) std::printf("%s\n", line.c_str());
+        write_text_file(u.file, u.new_text);
+    }
+    return all_updated ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -809,6 +879,9 @@ int main(int argc, char** argv) {
     CheckArgs ca;
     CLI::App* check = add_check_command(app, ca);
 
+    RegressArgs rga;
+    CLI::App* regress = add_regress_command(app, rga);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -832,6 +905,7 @@ int main(int argc, char** argv) {
         if (*info) return run_info(info_input, info_json);
         if (*preview) return run_preview(pa);
         if (*check) return run_check(ca);
+        if (*regress) return run_regress(rga);
     } catch (const InputError& e) {
         std::fprintf(stderr, "rangequad: error: %s\n", e.what());
         return 2;
