@@ -55,11 +55,11 @@ double uv_area(const std::array<Vec2, 3>& q) {
 }
 
 // The number of quads the parametrization implies: parametric area per unit of surface, integrated with the
-// weights that count overlapped surface once.
+// weights that count overlapped surface once (over the triangles parametrized: the view selection's).
 double implied_quads(const Atlas& a, const Parametrization& p) {
     double q = 0;
     for (size_t t = 0; t < a.triangle_count(); ++t)
-        if (p.active[t] && a.triangle_area[t] > 0) q += double(a.energy_weight[t]) * uv_area(p.corner_uv[t]) / double(a.triangle_area[t]);
+        if (p.active[t] && a.triangle_area[t] > 0) q += double(p.energy_weight[t]) * uv_area(p.corner_uv[t]) / double(a.triangle_area[t]);
     return q;
 }
 

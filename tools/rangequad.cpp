@@ -84,6 +84,7 @@ struct ParamArgs {
     double quad_size = 0.0;
     double quads = 0.0;
     double omega = ParamOptions{}.omega;
+    double view_selection_angle = ParamOptions{}.view_selection_angle_deg;
     bool relaxed = false;
 };
 
@@ -95,6 +96,7 @@ struct MeshArgs {
     bool verbose = false;
     double quad_size = 0.0;
     double quads = 0.0;
+    double view_selection_angle = ParamOptions{}.view_selection_angle_deg;
     bool triangulate = false;
     bool msh22 = false;
     bool uv = false;
@@ -176,6 +178,14 @@ void add_atlas_options(CLI::App* cmd, AtlasArgs& a) {
 void add_quad_size_options(CLI::App* cmd, double& quad_size, double& quads) {
     auto* h = cmd->add_option("--quad-size", quad_size, "Edge length of the output quads, in scene units")->check(CLI::PositiveNumber);
     cmd->add_option("--quads", quads, "Approximate number of quads (default 3000)")->check(CLI::PositiveNumber)->excludes(h);
+}
+
+void add_view_selection_option(CLI::App* cmd, double& angle) {
+    cmd->add_option("--view-selection-angle", angle,
+                    "Parametrize each part of the surface only in the images facing it within this angle, plus overlap "
+                    "margins and what those miss (degrees, default " + std::to_string(int(ParamOptions{}.view_selection_angle_deg)) +
+                        "; 0: every atlas triangle)")
+        ->check(CLI::Range(0.0, 180.0));
 }
 
 AtlasOptions atlas_options(const AtlasArgs& a) {
@@ -327,6 +337,7 @@ nlohmann::json param_stats_json(const ParametrizedAtlas& r, double seconds_acqui
     nlohmann::json j;
     j["triangles"] = s.triangles;
     j["atlas_triangles"] = r.atlas.triangle_count();
+    j["selection_uncovered"] = s.selection_uncovered;
     j["quad_size"] = r.param.quad_size;
     j["flipped_triangles"] = s.flipped_triangles;
     j["seam_residual_max"] = s.seam_residual_max;
@@ -351,16 +362,17 @@ nlohmann::json param_stats_json(const ParametrizedAtlas& r, double seconds_acqui
     j["angle_distortion_deg"] = {{"median", s.angle_distortion_median_deg}, {"p95", s.angle_distortion_p95_deg}};
     j["area_distortion"] = {{"median", s.area_distortion_median}, {"p95", s.area_distortion_p95}};
     j["seconds"] = {{"acquisition", seconds_acquire}, {"atlas", r.seconds.atlas},        {"field", r.seconds.field},
-                    {"param", r.seconds.param},       {"param_setup", s.seconds_setup},  {"param_reduction", s.seconds_reduction},
+                    {"param", r.seconds.param},       {"param_setup", s.seconds_setup},  {"param_selection", s.seconds_selection},  {"param_reduction", s.seconds_reduction},
                     {"param_assembly", s.seconds_assembly}, {"param_solve", s.seconds_solve}};
     return j;
 }
 
-PipelineOptions pipeline_options(const AtlasArgs& atlas, double quad_size, double quads) {
+PipelineOptions pipeline_options(const AtlasArgs& atlas, double quad_size, double quads, double view_selection_angle) {
     PipelineOptions o;
     o.atlas = atlas_options(atlas);
     o.param.quad_size = quad_size;
     o.param.target_quads = quads;
+    o.param.view_selection_angle_deg = view_selection_angle;
     return o;
 }
 
@@ -386,7 +398,7 @@ int run_param(const ParamArgs& a) {
     const auto start = std::chrono::steady_clock::now();
     RangeImageSet set = obtain_range_images(a.in);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
+    PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.param.omega = a.omega;
     o.param.round_integers = !a.relaxed;
     if (!a.atlas.field_file.empty()) {
@@ -427,7 +439,7 @@ int run_mesh(const MeshArgs& a) {
     std::unique_ptr<SceneSource> source;
     const RangeImageSet set = obtain_range_images(in, &source);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads);
+    PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.quads.write_uv = a.uv;
     if (!a.atlas.field_file.empty()) {
         const Atlas probe = build_atlas(set, o.atlas);
@@ -643,6 +655,7 @@ int main(int argc, char** argv) {
     add_input_options(param, pma.in);
     add_atlas_options(param, pma.atlas);
     add_quad_size_options(param, pma.quad_size, pma.quads);
+    add_view_selection_option(param, pma.view_selection_angle);
     param->add_option("-o,--output", pma.output, "Write the range images with per-sample U, V channels (.exr)");
     param->add_option("--stats", pma.stats, "Write statistics (unknowns, integer variables, quality) as JSON");
     param->add_option("--omega", pma.omega, "Weight of the consistency penalty between overlapping images (default 300)")
@@ -656,6 +669,7 @@ int main(int argc, char** argv) {
     add_input_options(mesh, ma.in);
     add_atlas_options(mesh, ma.atlas);
     add_quad_size_options(mesh, ma.quad_size, ma.quads);
+    add_view_selection_option(mesh, ma.view_selection_angle);
     mesh->add_option("-o,--output", ma.output, "Output mesh: .obj, .ply, or .msh (Gmsh 4.1; --msh22 for 2.2)")->required();
     mesh->add_option("--stats", ma.stats, "Write statistics (stages, parametrization, quads, validity) as JSON");
     mesh->add_flag("--triangulate", ma.triangulate, "Split each quad along its shorter diagonal (solvers that take triangles only)");

@@ -43,7 +43,7 @@ Term EnergyTerms::gradient_term(uint32_t t, int k) const {
     }
     // Target gradient w = (u^T + i v^T) / H: along u^T it is 1/H, along v^T it is i/H.
     term.target = k == 0 ? Complex(1.0 / quad_size, 0.0) : Complex(0.0, 1.0 / quad_size);
-    term.weight = double(atlas->energy_weight[t]);
+    term.weight = double(graph->energy_weight[t]);
     return term;
 }
 

@@ -38,6 +38,8 @@ inline const Overlap* find_overlap(const Atlas& atlas, uint32_t t, uint32_t othe
 // parametric rotation of each edge (q_b = i^rotation q_a + t).
 struct ParamGraph {
     std::vector<uint8_t> active;           // per atlas triangle
+    std::vector<float> energy_weight;      // per atlas triangle: Eq. (9) over the active ones
+    std::vector<uint8_t> pinned_singularity;  // per field image singularity: its corners are integers
     std::vector<TransitionEdge> edges;     // sorted by (a, b)
     std::vector<uint8_t> same_image;       // per edge
     std::vector<uint32_t> edge_offset;     // CSR over a: edges with first node a are [edge_offset[a], edge_offset[a+1])

@@ -26,6 +26,7 @@
 #include "rangequad/core/error.h"
 #include "rangequad/core/union_find.h"
 #include "rangequad/param/mixed_integer_solver.h"
+#include "rangequad/param/view_selection.h"
 
 namespace rangequad {
 
@@ -61,6 +62,10 @@ void check_options(const ParamOptions& o) {
     if (!(o.omega > 0.0 && std::isfinite(o.omega))) fail("omega (--omega)", o.omega, "finite and positive");
     if (!(o.min_pixels_per_quad >= 0.0 && std::isfinite(o.min_pixels_per_quad)))
         fail("min_pixels_per_quad", o.min_pixels_per_quad, "finite and >= 0");
+    if (!(o.view_selection_angle_deg >= 0.0 && o.view_selection_angle_deg <= 180.0))
+        fail("view_selection_angle_deg (--view-selection-angle)", o.view_selection_angle_deg, "in [0, 180]");
+    if (!(o.view_selection_margin >= 0 && o.view_selection_margin <= 64))
+        fail("view_selection_margin", o.view_selection_margin, "in [0, 64]");
 }
 
 // CSR of edges by first node and of incident edges per triangle; components of the active triangles.
@@ -91,13 +96,23 @@ void index_graph(ParamGraph& g, size_t nt) {
 // Active triangles (not removed by the field, in components large enough to hold a quad) and the edges of
 // G_ov between them with their parametric rotations. The field's rotation k says u_b ~ turn(u_a, k); the
 // parametrization, whose gradients follow the field, then satisfies q_b = i^-k q_a + t.
-ParamGraph build_graph(const Atlas& atlas, const AtlasField& field, double quad_size) {
+// With view selection on, only the triangles it keeps (view_selection.h), with its Eq. (9) weights.
+ParamGraph build_graph(const Atlas& atlas, const AtlasField& field, double quad_size, const ParamOptions& options, ParamStats& st) {
     const size_t nt = atlas.triangle_count();
     ParamGraph g;
     g.active.assign(nt, 0);
     // Degenerate triangles carry no gradient: left out.
     for (size_t t = 0; t < nt; ++t)
         g.active[t] = (field.removed.empty() || !field.removed[t]) && atlas.triangle_area[t] > 1e-9f * atlas.triangle_footprint[t] * atlas.triangle_footprint[t];
+    ViewSelectionOptions vs;
+    vs.angle_deg = options.view_selection_angle_deg;
+    vs.margin = options.view_selection_margin;
+    ViewSelection selection = select_views(atlas, field, g.active, vs);
+    g.active = std::move(selection.kept);
+    g.energy_weight = std::move(selection.energy_weight);
+    g.pinned_singularity = std::move(selection.singularity_pinned);
+    st.selection_uncovered = selection.stats.uncovered;
+    st.seconds_selection = selection.stats.seconds;
     auto collect_edges = [&] {
         g.edges.clear();
         g.same_image.clear();
@@ -110,13 +125,24 @@ ParamGraph build_graph(const Atlas& atlas, const AtlasField& field, double quad_
             g.edges.push_back(e);
             g.same_image.push_back(fe.same_image ? 1 : 0);
         }
+        // Zero translations on a spanning forest are a gauge (any integer shifts of the triangles' charts make
+        // them so). The field's tree spans all of G_ov; restricted to the active triangles it falls apart
+        // (into thousands of pieces once the view selection drops most of them), so it is completed with
+        // same-image edges, then overlaps, in edge order. Nothing to add when every triangle is active.
+        UnionFind uf(nt);
+        for (const auto& e : g.edges)
+            if (e.zero_translation) uf.unite(e.a, e.b);
+        for (int pass = 0; pass < 2; ++pass)
+            for (size_t k = 0; k < g.edges.size(); ++k)
+                if (g.same_image[k] == (pass == 0 ? 1 : 0) && !g.edges[k].zero_translation && uf.unite(g.edges[k].a, g.edges[k].b))
+                    g.edges[k].zero_translation = true;
     };
     collect_edges();
     index_graph(g, nt);
     // Components smaller than a quad cannot hold one (slivers the thresholds left isolated): dropped.
     std::vector<double> area(g.component_count, 0.0);
     for (size_t t = 0; t < nt; ++t)
-        if (g.active[t]) area[g.component[t]] += double(atlas.energy_weight[t]);
+        if (g.active[t]) area[g.component[t]] += double(g.energy_weight[t]);
     bool dropped = false;
     for (size_t t = 0; t < nt; ++t)
         if (g.active[t] && area[g.component[t]] < quad_size * quad_size) g.active[t] = 0, dropped = true;
@@ -180,7 +206,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     }
     out.quad_size = H;
 
-    ParamGraph graph = build_graph(atlas, field, H);
+    ParamGraph graph = build_graph(atlas, field, H, options, st);
     const size_t ne = graph.edges.size();
 
     // Fans around regular interior vertices of each image, as extra cycles for the reduction.
@@ -289,7 +315,9 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     }
     {
         std::set<uint32_t> singular_groups;
-        for (const auto& s : field.image_singularities) {
+        for (size_t k = 0; k < field.image_singularities.size(); ++k) {
+            const ImageSingularity& s = field.image_singularities[k];
+            if (!graph.pinned_singularity[k]) continue;
             for (int64_t t : atlas.vertex_fan(s.image, s.u, s.r)) {
                 if (t < 0 || !graph.active[size_t(t)]) continue;
                 for (int c = 0; c < 3; ++c)
@@ -319,6 +347,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
             const Eigen::Index i = Eigen::Index(2 * layout.groups + r);
             problem.A.coeffRef(i, i) += 1e-9 * mean_diag;
         }
+        problem.A.makeCompressed();  // coeffRef inserts the diagonals missing; an uncompressed matrix is O(n) per nonZeros()
     }
     st.constraints = problem.constraints.size();
     st.solver_variables = 2 * nc;
@@ -327,7 +356,8 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
 
     if (std::getenv("RQ_DEBUG")) {
         size_t bad = 0, neg = 0;
-        for (Eigen::Index k = 0; k < problem.A.nonZeros(); ++k) bad += !std::isfinite(problem.A.valuePtr()[k]);
+        const Eigen::Index nnz = problem.A.nonZeros();
+        for (Eigen::Index k = 0; k < nnz; ++k) bad += !std::isfinite(problem.A.valuePtr()[k]);
         for (Eigen::Index i = 0; i < problem.A.rows(); ++i) neg += !(problem.A.coeff(i, i) > 0);
         std::fprintf(stderr, "param debug: %zu non-finite entries, %zu non-positive diagonal, %zu b non-finite\n", bad, neg,
                      size_t((!problem.b.array().isFinite()).count()));
@@ -378,6 +408,9 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
 
     // Results: corners, transitions.
     out.active = graph.active;
+    out.energy_weight = graph.energy_weight;
+    for (size_t t = 0; t < nt; ++t)
+        if (!graph.active[t]) out.energy_weight[t] = 0.0f;
     const double nan = std::numeric_limits<double>::quiet_NaN();
     out.corner_uv.assign(nt, {Vec2(nan, nan), Vec2(nan, nan), Vec2(nan, nan)});
     for (size_t t = 0; t < nt; ++t) {

@@ -64,6 +64,11 @@ struct ParamOptions {
     // Smallest quad size accepted, in pixel footprints of the images.
     double min_pixels_per_quad = 3.0;
     bool round_integers = true;   // false: the relaxed (continuous) solution, for diagnosis
+    // View selection (view_selection.h) before the graph is built: each part of the surface is parametrized
+    // only in the images that see it within this angle (degrees), plus margins and whatever those leave
+    // uncovered. 0, or at least the atlas's max_view_angle_deg, parametrizes every atlas triangle.
+    double view_selection_angle_deg = 35.0;
+    int view_selection_margin = 2;   // vertex rings (about pixels) of overlap kept around each image's region
 };
 
 struct ParamStats {
@@ -85,12 +90,18 @@ struct ParamStats {
     double angle_distortion_median_deg = 0.0, angle_distortion_p95_deg = 0.0;
     double area_distortion_median = 0.0, area_distortion_p95 = 0.0;  // |log(param area / target area)|
     int singularity_index_sum_quarters = 0;
+    size_t selection_uncovered = 0;       // triangles kept by the view selection because no better view covers them
+    double seconds_selection = 0.0;       // included in seconds_setup
     double seconds_setup = 0.0, seconds_reduction = 0.0, seconds_assembly = 0.0, seconds_solve = 0.0;
 };
 
 struct Parametrization {
     double quad_size = 0.0;                       // scene units per parametric unit
     std::vector<uint8_t> active;                  // per atlas triangle: 1 if parametrized
+    // Per atlas triangle: the Eq. (9) weight over the active triangles (the atlas's energy_weight when every
+    // triangle is parametrized, recomputed over those the view selection keeps otherwise); 0 if inactive.
+    // Summed, the area of the surface parametrized.
+    std::vector<float> energy_weight;
     std::vector<std::array<Vec2, 3>> corner_uv;   // per atlas triangle, atlas corner order; NaN if inactive
     std::vector<ParamEdge> edges;                 // between active triangles, sorted by (a, b)
     std::vector<ParamSingularity> singularities;
