@@ -145,3 +145,25 @@ TEST(VoxelQuads, RefusesBadOptions) {
     o.voxel_size = 0.1;
     EXPECT_THROW(voxel_quad_mesh(RangeImageSet{}, nullptr, o), InputError);  // no inside test
 }
+
+// A speck a voxel across beside a body is dropped; a small part of a few voxels across is kept; a speck
+// alone (the only part) is kept too.
+TEST(VoxelQuads, SpecksBelowTheResolutionAreDroppedSmallPartsKept) {
+    auto mesh_of = [](SdfNodePtr solid, VoxelQuadStats& st) {
+        CsgSource src(solid, "solid");
+        VoxelQuadOptions o;
+        o.voxel_size = 0.1;
+        return check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
+    };
+    VoxelQuadStats st;
+    // The grid starts two voxels below the bounds' minimum (-1): voxel centres at -1.15 + 0.1 k, so this
+    // box holds exactly one.
+    const MeshReport speck = mesh_of(make_union({make_sphere(1.0), make_transform(make_box(Vec3(0.12, 0.12, 0.12)), translation(Vec3(1.55, 0.05, 0.05)))}), st);
+    EXPECT_EQ(speck.components.size(), 1u);
+    EXPECT_EQ(st.dropped_parts, 1u);
+    const MeshReport small = mesh_of(make_union({make_sphere(1.0), make_transform(make_sphere(0.25), translation(Vec3(1.6, 0, 0)))}), st);
+    EXPECT_EQ(small.components.size(), 2u);
+    EXPECT_EQ(st.dropped_parts, 0u);
+    const MeshReport alone = mesh_of(make_box(Vec3(0.12, 0.12, 0.12)), st);
+    EXPECT_EQ(alone.components.size(), 1u);
+}

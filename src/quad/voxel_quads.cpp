@@ -169,6 +169,41 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         return filled;
     };
     for (size_t filled = fill_edge_contacts(); filled > 0; filled = fill_edge_contacts()) st.filled_voxels += filled;
+    // Specks (after the joining, so a chain of voxels meeting along edges counts as one part): face-connected inside parts of fewer than min_part_voxels voxels (a part the grid barely
+    // resolves, such as where a broken mesh's fin tips the winding number over 1/2) go outside, unless
+    // there is nothing else.
+    if (options.min_part_voxels > 1) {
+        std::vector<uint32_t> part(inside.size(), UINT32_MAX);
+        std::vector<size_t> part_size;
+        std::vector<size_t> stack;
+        for (size_t v0 = 0; v0 < inside.size(); ++v0) {
+            if (!inside[v0] || part[v0] != UINT32_MAX) continue;
+            const uint32_t id = uint32_t(part_size.size());
+            part_size.push_back(0);
+            stack.assign(1, v0);
+            part[v0] = id;
+            while (!stack.empty()) {
+                const size_t v = stack.back();
+                stack.pop_back();
+                ++part_size[id];
+                const int i = int(v % size_t(g.n[0])), j = int((v / size_t(g.n[0])) % size_t(g.n[1])),
+                          k = int(v / (size_t(g.n[0]) * size_t(g.n[1])));
+                const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+                for (const auto& c : nb) {
+                    if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= g.n[0] || c[1] >= g.n[1] || c[2] >= g.n[2]) continue;
+                    const size_t w = g.voxel(c[0], c[1], c[2]);
+                    if (inside[w] && part[w] == UINT32_MAX) part[w] = id, stack.push_back(w);
+                }
+            }
+        }
+        const size_t largest = part_size.empty() ? 0 : *std::max_element(part_size.begin(), part_size.end());
+        for (size_t v = 0; v < inside.size(); ++v)
+            if (inside[v] && part_size[part[v]] < size_t(options.min_part_voxels) && part_size[part[v]] < largest) {
+                inside[v] = 0;
+                ++st.dropped_voxels;
+            }
+        for (size_t n : part_size) st.dropped_parts += n < size_t(options.min_part_voxels) && n < largest;
+    }
     for (uint8_t x : inside) st.inside_voxels += x;
 
     // 2. Boundary faces, in a fixed order (axis, then voxel order).

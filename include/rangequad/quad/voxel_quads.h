@@ -40,6 +40,9 @@ struct VoxelQuadOptions {
     bool snap_to_surface = true;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
     bool untangle = true;
+    // Inside parts (face-connected) of fewer voxels than this are dropped as specks below the resolution,
+    // unless they are the largest part; 0 or 1 keeps everything.
+    int min_part_voxels = 8;
     // Refuse grids with more voxels along an axis than this (InputError), rather than exhaust memory.
     int max_voxels_per_axis = 1024;
 };
@@ -49,6 +52,7 @@ struct VoxelQuadStats {
     double voxel_size = 0.0;
     size_t inside_voxels = 0;
     size_t faces = 0;
+    size_t dropped_parts = 0, dropped_voxels = 0;  // specks below min_part_voxels
     size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
