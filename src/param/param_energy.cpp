@@ -148,6 +148,11 @@ void assemble_energy(const EnergyTerms& terms, Eigen::SparseMatrix<double>& A, E
         for (size_t j = range.begin(); j != range.end(); ++j) {
             Complex bj(0.0, 0.0);
             double cj = 0.0;
+            // Every row has its diagonal, zero if no term reaches it (a translation only constraints mention):
+            // the caller adds a stiffness there, and inserting into the finished matrix moves all of it.
+            s.slot[j] = 0;
+            s.cols.push_back(uint32_t(j));
+            s.vals.push_back(Complex(0.0, 0.0));
             auto accumulate = [&](const Term& term, bool count_constant) {
                 Complex cjj(0.0, 0.0);
                 bool found = false;
@@ -199,21 +204,30 @@ void assemble_energy(const EnergyTerms& terms, Eigen::SparseMatrix<double>& A, E
     });
 
     // Real form: a complex entry h = hr + i hi becomes the block [[hr, -hi], [hi, hr]]; times 2 for
-    // 1/2 x^T A x - b^T x.
+    // 1/2 x^T A x - b^T x. Written straight into compressed columns: the form is Hermitian, so column 2j
+    // (2j + 1) of the real matrix is its row 2j (2j + 1), and each row's columns are sorted.
     const size_t n = 2 * nc;
-    std::vector<Eigen::Index> count(n, 0);
-    for (size_t j = 0; j < nc; ++j) count[2 * j] = count[2 * j + 1] = Eigen::Index(2 * rows[j].size());
     A.resize(Eigen::Index(n), Eigen::Index(n));
-    A.reserve(count);
-    for (size_t j = 0; j < nc; ++j)
-        for (const auto& [k, h] : rows[j]) {
-            const Eigen::Index r0 = Eigen::Index(2 * j), c0 = Eigen::Index(2 * k);
-            A.insert(r0, c0) = 2.0 * h.real();
-            A.insert(r0, c0 + 1) = -2.0 * h.imag();
-            A.insert(r0 + 1, c0) = 2.0 * h.imag();
-            A.insert(r0 + 1, c0 + 1) = 2.0 * h.real();
+    std::vector<size_t> row_start(nc + 1, 0);
+    for (size_t j = 0; j < nc; ++j) row_start[j + 1] = row_start[j] + 4 * rows[j].size();
+    A.resizeNonZeros(Eigen::Index(row_start[nc]));
+    int* outer = A.outerIndexPtr();
+    int* inner = A.innerIndexPtr();
+    double* value = A.valuePtr();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 1024), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t j = range.begin(); j != range.end(); ++j) {
+            const size_t m = rows[j].size();
+            size_t p0 = row_start[j], p1 = p0 + 2 * m;
+            outer[2 * j] = int(p0), outer[2 * j + 1] = int(p1);
+            for (const auto& [k, h] : rows[j]) {
+                inner[p0] = int(2 * k), value[p0++] = 2.0 * h.real();
+                inner[p0] = int(2 * k + 1), value[p0++] = -2.0 * h.imag();
+                inner[p1] = int(2 * k), value[p1++] = 2.0 * h.imag();
+                inner[p1] = int(2 * k + 1), value[p1++] = 2.0 * h.real();
+            }
         }
-    A.makeCompressed();
+    });
+    outer[n] = int(row_start[nc]);
     b.resize(Eigen::Index(n));
     constant = 0.0;
     for (size_t j = 0; j < nc; ++j) {
