@@ -47,13 +47,13 @@ Term EnergyTerms::gradient_term(uint32_t t, int k) const {
     return term;
 }
 
-Term EnergyTerms::penalty_term(uint32_t e) const {
+PenaltyGeometry EnergyTerms::penalty_geometry(uint32_t e) const {
     const TransitionEdge& edge = graph->edges[e];
     const uint32_t a = edge.a, b = edge.b;
     const Overlap* in_a = find_overlap(*atlas, a, b);
     const Overlap* in_b = find_overlap(*atlas, b, a);
-    Term term;
-    if (!in_a && !in_b) return term;
+    PenaltyGeometry out;
+    if (!in_a && !in_b) return out;
     std::array<double, 3> phi_a{}, phi_b{};
     double area = 0.0;
     int measures = 0;
@@ -85,16 +85,25 @@ Term EnergyTerms::penalty_term(uint32_t e) const {
         area += double(in_b->area_ratio) * double(atlas->triangle_area[b]);
         ++measures;
     }
-    if (measures == 0) return term;
+    if (measures == 0) return out;
+    for (int m = 0; m < 3; ++m) out.phi_a[size_t(m)] = phi_a[size_t(m)] / measures, out.phi_b[size_t(m)] = phi_b[size_t(m)] / measures;
+    out.weight = omega / (quad_size * quad_size) * area / measures;
+    return out;
+}
+
+Term EnergyTerms::penalty_term(uint32_t e, const PenaltyGeometry& geometry) const {
+    Term term;
+    if (geometry.weight == 0.0) return term;
+    const TransitionEdge& edge = graph->edges[e];
     const Complex rot = i_power(edge.rotation);
     // Residual q_b(c') - i^r q_a(c) - t_e.
     for (int m = 0; m < 3; ++m) {
-        term.add(layout->corner_group[3 * size_t(b) + size_t(m)], Complex(phi_b[size_t(m)] / measures, 0.0));
-        term.add(layout->corner_group[3 * size_t(a) + size_t(m)], -rot * (phi_a[size_t(m)] / measures));
+        term.add(layout->corner_group[3 * size_t(edge.b) + size_t(m)], Complex(geometry.phi_b[size_t(m)], 0.0));
+        term.add(layout->corner_group[3 * size_t(edge.a) + size_t(m)], -rot * geometry.phi_a[size_t(m)]);
     }
     const int32_t rep = reduction->representative[e];
     if (rep >= 0) term.add(uint32_t(layout->groups + size_t(rep)), -i_power(reduction->rotation_to_representative[e]));
-    term.weight = omega / (quad_size * quad_size) * area / measures;
+    term.weight = geometry.weight;
     return term;
 }
 
@@ -127,6 +136,14 @@ void assemble_energy(const EnergyTerms& terms, Eigen::SparseMatrix<double>& A, E
             if (!graph.same_image[e] && terms.reduction->representative[e] >= 0)
                 rep_edges[fill[size_t(terms.reduction->representative[e])]++] = uint32_t(e);
     }
+
+    // The penalty terms' geometry once per edge (two overlap look-ups and two projections): each term
+    // reaches up to seven rows, and recomputing it in each was most of the assembly.
+    std::vector<PenaltyGeometry> penalty(graph.edges.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, graph.edges.size(), 4096), [&](const tbb::blocked_range<size_t>& range) {
+        for (size_t e = range.begin(); e != range.end(); ++e)
+            if (!graph.same_image[e]) penalty[e] = terms.penalty_geometry(uint32_t(e));
+    });
 
     // Row j of the Hermitian form: H_jk = sum w conj(c_j) c_k, beta_j = sum w conj(c_j) target.
     struct RowScratch {
@@ -182,12 +199,12 @@ void assemble_energy(const EnergyTerms& terms, Eigen::SparseMatrix<double>& A, E
                     accumulate(terms.gradient_term(t, 1), first);
                     for (uint32_t k = graph.incident_offset[t]; k < graph.incident_offset[t + 1]; ++k) {
                         const uint32_t e = graph.incident[k];
-                        if (!graph.same_image[e]) accumulate(terms.penalty_term(e), false);
+                        if (!graph.same_image[e]) accumulate(terms.penalty_term(e, penalty[e]), false);
                     }
                 }
             } else {
                 const size_t r = j - layout.groups;
-                for (uint32_t i = rep_offset[r]; i < rep_offset[r + 1]; ++i) accumulate(terms.penalty_term(rep_edges[i]), false);
+                for (uint32_t i = rep_offset[r]; i < rep_offset[r + 1]; ++i) accumulate(terms.penalty_term(rep_edges[i], penalty[rep_edges[i]]), false);
             }
             std::vector<size_t> order(s.cols.size());
             for (size_t k = 0; k < order.size(); ++k) order[k] = k;

@@ -78,6 +78,13 @@ struct VariableLayout {
     size_t complex_count() const { return groups + translations; }
 };
 
+// What a penalty term needs besides its variables: the barycentric coordinates of its point in both
+// triangles, and its weight (0: no term).
+struct PenaltyGeometry {
+    std::array<double, 3> phi_a{}, phi_b{};
+    double weight = 0.0;
+};
+
 // The terms of the energy: per triangle two gradient terms, per cross-image edge one penalty term.
 struct EnergyTerms {
     const Atlas* atlas = nullptr;
@@ -90,8 +97,10 @@ struct EnergyTerms {
 
     // Gradient term k (0: along u^T, 1: along v^T) of triangle t.
     Term gradient_term(uint32_t t, int k) const;
-    // Penalty term of cross-image edge e (both overlap measurements averaged).
-    Term penalty_term(uint32_t e) const;
+    // Penalty term of cross-image edge e (both overlap measurements averaged), from its geometry.
+    PenaltyGeometry penalty_geometry(uint32_t e) const;
+    Term penalty_term(uint32_t e, const PenaltyGeometry& geometry) const;
+    Term penalty_term(uint32_t e) const { return penalty_term(e, penalty_geometry(e)); }
 };
 
 // Assembles the Hermitian form of all terms into the real system (A = 2 Re-expanded H, b = 2 Re-expanded
