@@ -221,5 +221,8 @@ TEST_F(Cli, MeshRefusesBadOutputsAndTinyQuadsWritingNothing) {
     r = run("mesh " + path("torus.json") + " --resolution 24 --quad-size 0.01 -o " + path("t.obj"));
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("raise the resolution"), std::string::npos) << r.err;
+    r = run("mesh " + path("torus.json") + " --resolution 24 --view-selection-angle -5 -o " + path("t.obj"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("view-selection-angle"), std::string::npos) << r.err;
     EXPECT_EQ(files_besides({"torus.json"}), 0u);
 }

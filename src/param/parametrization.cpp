@@ -128,7 +128,8 @@ ParamGraph build_graph(const Atlas& atlas, const AtlasField& field, double quad_
         // Zero translations on a spanning forest are a gauge (any integer shifts of the triangles' charts make
         // them so). The field's tree spans all of G_ov; restricted to the active triangles it falls apart
         // (into thousands of pieces once the view selection drops most of them), so it is completed with
-        // same-image edges, then overlaps, in edge order. Nothing to add when every triangle is active.
+        // same-image edges, then overlaps, in edge order. Nothing to add where the tree's triangles are all
+        // active (no selection, no degenerate triangles).
         UnionFind uf(nt);
         for (const auto& e : g.edges)
             if (e.zero_translation) uf.unite(e.a, e.b);
