@@ -301,4 +301,7 @@ TEST(Parametrization, RefusesAQuadSizeBelowThreePixelsNamingTheFix) {
     }
     po.quad_size = -1;
     EXPECT_THROW(compute_parametrization(atlas, field, po), InputError);
+    po.quad_size = 0;
+    po.view_selection_angle_deg = -1;
+    EXPECT_THROW(compute_parametrization(atlas, field, po), InputError);
 }
