@@ -252,4 +252,10 @@ TEST_F(Cli, MeshByVoxelQuadsIsValidAndSaysSo) {
     EXPECT_EQ((header[20] << 24) | (header[21] << 16) | (header[22] << 8) | header[23], 120);  // height
     EXPECT_EQ(run("mesh " + path("torus.json") + " --method nonsense -o " + path("u.obj")).code, 2);
     EXPECT_FALSE(fs::exists(path("u.obj")));
+    // Voxel quads bound solids: with --open they are refused before anything is rendered, naming both flags.
+    const CliRun open = run("mesh " + path("torus.json") + " --open --method voxel -o " + path("u.obj"));
+    EXPECT_EQ(open.code, 2);
+    EXPECT_NE(open.err.find("--open"), std::string::npos) << open.err;
+    EXPECT_NE(open.err.find("--method voxel"), std::string::npos) << open.err;
+    EXPECT_FALSE(fs::exists(path("u.obj")));
 }

@@ -496,6 +496,9 @@ int run_mesh(const MeshArgs& a) {
         throw InputError(a.output + ": the output must end in .obj, .ply or .msh");
     require_output_folder(a.output);
     if (!a.stats.empty()) require_output_folder(a.stats);
+    if (a.in.open && parse_mesh_method(a.method) == MeshMethod::Voxel)
+        throw InputError("--method voxel with --open: voxel quads bound closed solids only; an open surface is "
+                         "meshed by the parametrization (--method auto or param)");
     const auto start = std::chrono::steady_clock::now();
     InputArgs in = a.in;
     std::unique_ptr<SceneSource> source;
@@ -505,6 +508,7 @@ int run_mesh(const MeshArgs& a) {
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.quads.write_uv = a.uv;
     o.repair = !a.no_repair;
+    o.check.require_closed = !a.in.open;  // an open surface keeps its boundary loops
     if (!a.atlas.field_file.empty()) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());

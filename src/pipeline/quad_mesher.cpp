@@ -38,11 +38,16 @@ const char* to_string(MeshMethod m) {
 QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options,
                           MeshMethod method) {
     QuadMeshResult out;
+    // An open surface is meant (boundaries allowed): voxel quads would close it into a solid.
+    const bool open_surface = !options.check.require_closed;
+    if (open_surface && method == MeshMethod::Voxel)
+        throw InputError("voxel quads bound closed solids only: an open surface (--open) is meshed by the "
+                         "parametrization (--method auto or param)");
     if (method != MeshMethod::Voxel) {
         try {
             out.param = mesh_range_images(set, surface, options);
             out.quad_size = out.param->parametrized.param.quad_size;
-            if (out.param->report.validity.valid || method == MeshMethod::Parametrization) {
+            if (out.param->report.validity.valid || method == MeshMethod::Parametrization || open_surface) {
                 out.mesh = out.param->quads.mesh;
                 out.report = out.param->report;
                 out.method_used = MeshMethod::Parametrization;
@@ -52,6 +57,9 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
             out.fallback_reason = "the parametrization's quads are not valid (" + validity_summary(out.param->report) + ")";
         } catch (const SolverError& e) {
             if (method == MeshMethod::Parametrization) throw;
+            if (open_surface)
+                throw SolverError(std::string(e.what()) + "; an open surface has no voxel-quad fallback (voxel quads "
+                                  "bound closed solids only)");
             out.fallback_reason = std::string("the parametrization failed (") + e.what() + ")";
         }
     }

@@ -80,6 +80,7 @@ struct Face {
     std::array<uint64_t, 4> corner;  // grid points, counter-clockwise seen from the outside voxel
     size_t inside_voxel = 0;
     Vec3 crossing = Vec3::Zero();     // where the segment between the two voxel centres meets the surface
+    Vec3 centre = Vec3::Zero();       // the face's centre
 };
 
 }  // namespace
@@ -239,6 +240,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
                         if (da != db) t = std::clamp(da / (da - db), 0.0, 1.0);
                     }
                     f.crossing = ca + t * (cb - ca);
+                    f.centre = 0.5 * (ca + cb);
                     faces.push_back(f);
                 }
     }
@@ -267,6 +269,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     PolyMesh mesh;
     std::vector<uint32_t> vertex_of_root(4 * faces.size(), UINT32_MAX);
     std::vector<double> weight;
+    std::vector<Vec3> mid;  // each vertex at the mean of its faces' centres: the staircase, smoothed once
     std::unordered_map<uint64_t, uint32_t> copies;  // grid point -> vertices made there
     for (size_t f = 0; f < faces.size(); ++f) {
         uint32_t quad[4];
@@ -280,13 +283,15 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
             }
             const uint32_t v = vertex_of_root[root];
             mesh.positions[v] += faces[f].crossing;
+            if (mid.size() <= v) mid.resize(v + 1, Vec3::Zero());
+            mid[v] += faces[f].centre;
             weight[v] += 1.0;
             quad[c] = v;
         }
         mesh.add_face(quad, quad + 4);
     }
     for (const auto& [point, n] : copies) st.split_vertices += n > 1;
-    for (size_t v = 0; v < mesh.positions.size(); ++v) mesh.positions[v] /= weight[v];
+    for (size_t v = 0; v < mesh.positions.size(); ++v) mesh.positions[v] /= weight[v], mid[v] /= weight[v];
     const std::vector<Vec3> nets = mesh.positions;  // surface nets: each vertex inside its dual cell
 
     // 5. Smoothing along the surface, then onto it.
@@ -341,29 +346,40 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     }
     // 6. Where the moves made faces cross (closest points of neighbours collapse onto a sharp edge, thin
     // walls), the vertices of the faces involved go back to their surface-nets places, which lie in their
-    // own cells and do not cross.
+    // own cells. Surface nets can still cross where the distance varies wildly between neighbouring voxels (a
+    // part one voxel thick); there the vertices go back further, to the means of their faces' centres (the
+    // staircase smoothed once), which do not cross.
     if (options.untangle) {
         std::vector<uint8_t> reverted(mesh.positions.size(), 0);
-        for (int round = 0; round < 10; ++round) {
-            const auto pairs = find_self_intersections(mesh);
-            if (pairs.empty()) break;
-            for (const auto& [f, g] : pairs)
-                for (uint32_t face : {f, g})
-                    for (int c = 0; c < 4; ++c) {
-                        const uint32_t v = mesh.face(face)[c];
-                        if (round > 0 || !reverted[v]) mesh.positions[v] = nets[v];
-                        reverted[v] = 1;
+        auto untangle_towards = [&](const std::vector<Vec3>& fallback) {
+            std::vector<uint8_t> moved(mesh.positions.size(), 0);
+            for (int round = 0; round < 10; ++round) {
+                const auto pairs = find_self_intersections(mesh);
+                if (pairs.empty()) return true;
+                for (const auto& [f, g] : pairs)
+                    for (uint32_t face : {f, g})
+                        for (int c = 0; c < 4; ++c) {
+                            const uint32_t v = mesh.face(face)[c];
+                            if (round > 0 || !moved[v]) mesh.positions[v] = fallback[v];
+                            moved[v] = reverted[v] = 1;
+                        }
+                if (round > 0) {
+                    // Their neighbours too: the crossing partner may be a face none of whose corners moved.
+                    for (size_t f = 0; f < mesh.face_count(); ++f) {
+                        bool touches = false;
+                        for (int c = 0; c < 4; ++c) touches |= moved[mesh.face(f)[c]] != 0;
+                        if (touches)
+                            for (int c = 0; c < 4; ++c) {
+                                const uint32_t v = mesh.face(f)[c];
+                                mesh.positions[v] = fallback[v];
+                                reverted[v] = 1;
+                            }
                     }
-            if (round > 0) {
-                // Their neighbours too: the crossing partner may be a face none of whose corners moved.
-                for (size_t f = 0; f < mesh.face_count(); ++f) {
-                    bool touches = false;
-                    for (int c = 0; c < 4; ++c) touches |= reverted[mesh.face(f)[c]] != 0;
-                    if (touches)
-                        for (int c = 0; c < 4; ++c) mesh.positions[mesh.face(f)[c]] = nets[mesh.face(f)[c]];
                 }
             }
-        }
+            return find_self_intersections(mesh).empty();
+        };
+        if (!untangle_towards(nets)) untangle_towards(mid);
         for (uint8_t r : reverted) st.unsnapped_vertices += r;
     }
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

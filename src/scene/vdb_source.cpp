@@ -109,7 +109,8 @@ class VdbSource final : public SceneSource {
 public:
     VdbSource(const std::string& path, FloatGrid::ConstPtr grid, bool level_set, double iso, InsideSide inside,
               const std::string& iso_origin)
-        : path_(path), grid_(std::move(grid)), level_set_(level_set), iso_(iso), inside_(inside) {
+        : path_(path), grid_(std::move(grid)), level_set_(level_set), distance_scale_(level_set ? 1.0 : 0.0), iso_(iso),
+          inside_(inside) {
         // index -> world: world = A * index + b (OpenVDB matrices act on row vectors: transpose).
         const openvdb::Mat4d m = grid_->transform().baseMap()->getAffineMap()->getMat4();
         for (int r = 0; r < 3; ++r)
@@ -189,7 +190,9 @@ public:
     void set_description(std::string d) { description_ = std::move(d); }
     Box3 bounds() const override { return bounds_; }
     std::string description() const override { return description_; }
-    bool has_distance() const override { return level_set_; }
+    bool has_distance() const override { return distance_scale_ > 0; }
+    // g times this is a signed distance in world units (within the narrow band); 0: g is no distance.
+    void set_distance_scale(double scale) { distance_scale_ = scale; }
     SourceQueryStats query_stats() const override {
         SourceQueryStats s;
         s.rays = rays_.load(std::memory_order_relaxed);
@@ -227,6 +230,7 @@ private:
     std::string path_;
     FloatGrid::ConstPtr grid_;
     bool level_set_;
+    double distance_scale_;
     double iso_;
     InsideSide inside_;
     float sign_;
@@ -535,9 +539,9 @@ void VdbSource::intersect_all(const Ray& ray, double t_min, double t_max, std::v
 }
 
 double VdbSource::signed_distance(const Vec3& p) const {
-    if (!level_set_) return SceneSource::signed_distance(p);
+    if (!has_distance()) return SceneSource::signed_distance(p);
     Accessor acc(grid_->tree());
-    return sample(acc, to_index(p));
+    return distance_scale_ * sample(acc, to_index(p));
 }
 
 void VdbSource::build_surface_points() const {
@@ -545,7 +549,7 @@ void VdbSource::build_surface_points() const {
     Accessor acc(grid_->tree());
     const double near = std::abs(background_g_) > 0 ? 0.87 * grid_->voxelSize().length() : 0;
     for (auto it = grid_->tree().cbeginValueOn(); it; ++it) {
-        if (!it.isVoxelValue() || std::abs(g(*it)) > near) continue;
+        if (!it.isVoxelValue() || distance_scale_ * std::abs(g(*it)) > near) continue;
         const Coord c = it.getCoord();
         const Vec3 x(c.x(), c.y(), c.z());
         const Vec3 grad = gradient_to_world_ * index_gradient(acc, x);
@@ -557,7 +561,7 @@ void VdbSource::build_surface_points() const {
 }
 
 Vec3 VdbSource::closest_point(const Vec3& p) const {
-    if (!level_set_) return SceneSource::closest_point(p);
+    if (!has_distance()) return SceneSource::closest_point(p);
     Accessor acc(grid_->tree());
     Vec3 q = p;
     double f = sample(acc, to_index(q));
@@ -572,7 +576,7 @@ Vec3 VdbSource::closest_point(const Vec3& p) const {
         }
         f = sample(acc, to_index(q));
     }
-    for (int iter = 0; iter < 12 && std::abs(f) > 1e-6 * min_voxel_; ++iter) {
+    for (int iter = 0; iter < 12 && distance_scale_ * std::abs(f) > 1e-6 * min_voxel_; ++iter) {
         const Vec3 grad = gradient_to_world_ * index_gradient(acc, to_index(q));
         const double gg = grad.squaredNorm();
         if (!(gg > 0)) break;
@@ -712,7 +716,11 @@ std::unique_ptr<SceneSource> make_scalar_grid_source(const ScalarGridBlocks& in,
     }
     openvdb::tools::prune(tree);  // constant blocks and tiles merge into larger tiles
     const InsideSide inside = in.inside == InsideSide::Below ? InsideSide::Below : InsideSide::Above;
+    if (!(in.distance_scale >= 0) || !std::isfinite(in.distance_scale))
+        throw InputError(name + ": make_scalar_grid_source: distance_scale must be finite and >= 0, got " +
+                         format_number(in.distance_scale));
     auto source = std::make_unique<VdbSource>(name, grid, /*level_set=*/false, in.iso, inside, "the caller");
+    source->set_distance_scale(in.distance_scale);
     if (!in.description.empty()) source->set_description(in.description);
     return source;
 }

@@ -58,6 +58,9 @@ struct WindingNumber::Impl {
                    const std::vector<Vec3>& normals, uint32_t begin, uint32_t end, int leaf_size,
                    const std::vector<std::array<Vec3, 3>>& input);
     double evaluate(const Vec3& p) const;
+    // The nearest point on the triangles (p itself, with infinite distance, for an empty mesh) and the index
+    // (into `corners`) of its triangle.
+    Vec3 nearest(const Vec3& p, double& distance2, uint32_t& triangle) const;
     double distance(const Vec3& p) const;
 };
 
@@ -142,13 +145,14 @@ double WindingNumber::Impl::evaluate(const Vec3& p) const {
     return sum;
 }
 
-double WindingNumber::Impl::distance(const Vec3& p) const {
-    if (nodes.empty()) return std::numeric_limits<double>::infinity();
+Vec3 WindingNumber::Impl::nearest(const Vec3& p, double& best2, uint32_t& triangle) const {
+    best2 = std::numeric_limits<double>::infinity();
+    Vec3 best = p;
+    if (nodes.empty()) return best;
     auto box_distance2 = [&](const Node& n) {
         const Vec3 q = p.cwiseMax(n.box_min).cwiseMin(n.box_max);
         return (q - p).squaredNorm();
     };
-    double best2 = std::numeric_limits<double>::infinity();
     uint32_t stack[128];
     int top = 0;
     stack[top++] = 0;
@@ -156,8 +160,11 @@ double WindingNumber::Impl::distance(const Vec3& p) const {
         const Node& n = nodes[stack[--top]];
         if (box_distance2(n) >= best2) continue;
         if (n.count > 0) {
-            for (uint32_t i = n.first; i < n.first + n.count; ++i)
-                best2 = std::min(best2, (closest_point_on_triangle(p, corners[i][0], corners[i][1], corners[i][2]) - p).squaredNorm());
+            for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                const Vec3 q = closest_point_on_triangle(p, corners[i][0], corners[i][1], corners[i][2]);
+                const double d2 = (q - p).squaredNorm();
+                if (d2 < best2) best2 = d2, best = q, triangle = i;
+            }
             continue;
         }
         // Nearer child last, so it is visited first.
@@ -170,7 +177,14 @@ double WindingNumber::Impl::distance(const Vec3& p) const {
             stack[top++] = n.right;
         }
     }
-    return std::sqrt(best2);
+    return best;
+}
+
+double WindingNumber::Impl::distance(const Vec3& p) const {
+    double d2;
+    uint32_t t;
+    nearest(p, d2, t);
+    return std::sqrt(d2);
 }
 
 WindingNumber::WindingNumber(const TriangleMesh& mesh, const WindingNumberOptions& options)
@@ -231,6 +245,21 @@ void WindingNumber::evaluate(const std::vector<Vec3>& points, std::vector<double
 }
 
 double WindingNumber::unsigned_distance(const Vec3& p) const { return impl_->distance(p); }
+
+Vec3 WindingNumber::closest_point(const Vec3& p, Vec3* normal) const {
+    double d2;
+    uint32_t t = 0;
+    const Vec3 q = impl_->nearest(p, d2, t);
+    if (normal) {
+        *normal = Vec3::Zero();
+        if (std::isfinite(d2)) {
+            const auto& c = impl_->corners[t];
+            const Vec3 cross = (c[1] - c[0]).cross(c[2] - c[0]);
+            if (cross.norm() > 0) *normal = cross.normalized();
+        }
+    }
+    return q;
+}
 
 size_t WindingNumber::triangle_count() const { return impl_->corners.size(); }
 size_t WindingNumber::node_count() const { return impl_->nodes.size(); }

@@ -47,6 +47,46 @@ double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, cons
     return (a + (vb / denom) * ab + (vc / denom) * ac - p).norm();
 }
 
+// The winding-number solid with a distance. Signed distance: the grid's (w's sign times the distance to the
+// triangles, interpolated; across holes the membrane's). Closest points: on the input triangles where they
+// bound the solid, so sharp edges and corners stay as sharp as the mesh has them; elsewhere (the membrane
+// across a hole, a fin, a wall thinner than a voxel) the grid's iso-surface, by Newton steps.
+class WindingSolidSource final : public SceneSource {
+public:
+    WindingSolidSource(std::unique_ptr<SceneSource> grid, WindingNumber triangles, double voxel)
+        : grid_(std::move(grid)), triangles_(std::move(triangles)), voxel_(voxel) {}
+
+    Box3 bounds() const override { return grid_->bounds(); }
+    void intersect_all(const Ray& ray, double t_min, double t_max, std::vector<RayHit>& hits) const override {
+        grid_->intersect_all(ray, t_min, t_max, hits);
+    }
+    std::string description() const override { return grid_->description(); }
+    SourceQueryStats query_stats() const override { return grid_->query_stats(); }
+    bool has_distance() const override { return true; }
+    double signed_distance(const Vec3& p) const override { return grid_->signed_distance(p); }
+
+    Vec3 closest_point(const Vec3& p) const override {
+        Vec3 normal;
+        const Vec3 q = triangles_.closest_point(p, &normal);
+        // The nearest triangle is the surface there when p is about as far from it as from the solid's
+        // boundary and the solid changes side across it: not so for a fin or a face inside the solid (no
+        // change of side), nor for a hole's rim seen from the middle of its membrane (farther than the
+        // boundary).
+        const double d = std::abs(grid_->signed_distance(p));
+        if ((q - p).norm() <= d + voxel_ && normal.squaredNorm() > 0) {
+            const bool front_inside = grid_->signed_distance(q + 0.5 * voxel_ * normal) < 0;
+            const bool back_inside = grid_->signed_distance(q - 0.5 * voxel_ * normal) < 0;
+            if (front_inside != back_inside) return q;
+        }
+        return grid_->closest_point(p);
+    }
+
+private:
+    std::unique_ptr<SceneSource> grid_;
+    WindingNumber triangles_;
+    double voxel_;
+};
+
 std::string fmt(double v) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%g", v);
@@ -219,7 +259,11 @@ std::unique_ptr<SceneSource> make_winding_source(const TriangleMesh& input, cons
 
     grid.description = "winding-number solid of mesh " + name + ": " + std::to_string(mesh.triangles.size()) +
                        " triangles, voxel " + fmt(h) + ", " + std::to_string(grid.blocks.size()) + " dense blocks";
-    auto source = make_scalar_grid_source(grid, name);
+    // The stored value is 1/2 + (1/2) sign d / band inside the band: world distance = 2 band (value - 1/2).
+    if (o.field == WindingField::SignedDistance) grid.distance_scale = 2.0 * band;
+    std::unique_ptr<SceneSource> source = make_scalar_grid_source(grid, name);
+    if (o.field == WindingField::SignedDistance)
+        source = std::make_unique<WindingSolidSource>(std::move(source), std::move(w), h);
     stats.seconds_grid = seconds_since(start);
     if (stats_out) *stats_out = stats;
     return source;

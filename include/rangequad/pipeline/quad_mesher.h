@@ -33,7 +33,9 @@ struct QuadMeshResult {
 // Voxel quads are sized to the parametrization's quad size (or, without one, to the options' quad size or
 // count over the range images' surface area): voxel = 1.22 x quad size gives about the same count.
 // Throws what the stages throw; in Auto mode a SolverError of the parametrization is caught and reported as
-// the fallback reason instead.
+// the fallback reason instead. When options.check.require_closed is false (an open surface is meant, --open)
+// there is no fallback: voxel quads bound closed solids, so the parametrization's mesh is returned whatever
+// its validity, its SolverError is thrown, and MeshMethod::Voxel is refused (InputError).
 QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options,
                           MeshMethod method = MeshMethod::Auto);
 

@@ -77,12 +77,16 @@ struct ScalarGridBlocks {
     std::vector<Tile> tiles;       // inactive constant regions (each one leaf's worth)
     double iso = 0.5;
     InsideSide inside = InsideSide::Above;  // Above or Below (Auto means Above)
+    // When > 0, distance_scale x (value - iso), negated on the inside, is a signed distance in world units
+    // (near the surface; a bound farther away): the source then has_distance() like a level set. 0: the
+    // values are no distance.
+    double distance_scale = 0.0;
     std::string description;       // description() of the source; empty: the vdb source's own
 };
 
-// The source of load_vdb_source (scalar grid, same ray casting, same contract) over a grid built from
-// `grid`; `name` stands for the file in messages. Throws InputError (naming `name`) for a voxel size that is
-// not positive, a block origin that is not a multiple of kBlockDim, a block without kBlockDim^3 values, a
+// The source of load_vdb_source (scalar grid, same ray casting, same contract; a distance when
+// grid.distance_scale > 0) over a grid built from `grid`; `name` stands for the file in messages. Throws
+// InputError (naming `name`) for a voxel size that is not positive, a negative distance scale, a block origin that is not a multiple of kBlockDim, a block without kBlockDim^3 values, a
 // value that is not finite, or an iso value the grid never crosses.
 std::unique_ptr<SceneSource> make_scalar_grid_source(const ScalarGridBlocks& grid, const std::string& name);
 

@@ -61,6 +61,9 @@ public:
     void evaluate(const std::vector<Vec3>& points, std::vector<double>& out, bool threaded = true) const;
     // Distance from p to the nearest triangle (exact, by the same hierarchy); +infinity for an empty mesh.
     double unsigned_distance(const Vec3& p) const;
+    // The nearest point on the triangles (p itself for an empty mesh); `normal`, when given, receives the unit
+    // right-hand normal of its triangle (zero for a degenerate triangle or an empty mesh).
+    Vec3 closest_point(const Vec3& p, Vec3* normal = nullptr) const;
 
     size_t triangle_count() const;
     size_t node_count() const;

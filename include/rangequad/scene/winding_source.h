@@ -49,7 +49,10 @@ struct WindingGridStats {
     double seconds_bvh = 0, seconds_samples = 0, seconds_grid = 0;
 };
 
-// The winding-number solid of `mesh` as a scene source. The grid spans the mesh bounds plus a block and the
+// The winding-number solid of `mesh` as a scene source. With the SignedDistance field it has a distance
+// (has_distance): the grid's signed distance, and closest points on the input triangles wherever they bound
+// the solid (the grid's iso-surface across holes and at fins), so output vertices snap onto the mesh's own
+// faces. The grid spans the mesh bounds plus a block and the
 // band; outside it the solid is empty (w of a bounded mesh tends to 0; an open surface that encloses less
 // than half the solid angle of any point beyond its bounds, i.e. any sensible one, has w < 1/2 there).
 // `name` (a file) appears in messages and in description(). Throws InputError (naming `name`) for an empty
