@@ -167,3 +167,40 @@ TEST(VoxelQuads, SpecksBelowTheResolutionAreDroppedSmallPartsKept) {
     const MeshReport alone = mesh_of(make_box(Vec3(0.12, 0.12, 0.12)), st);
     EXPECT_EQ(alone.components.size(), 1u);
 }
+
+TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
+    auto mesh_of = [](SdfNodePtr solid, VoxelQuadOptions o, VoxelQuadStats& st) {
+        CsgSource src(solid, "solid");
+        o.voxel_size = 0.1;
+        return check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
+    };
+    VoxelQuadStats st;
+    // Two balls joined by a rod 0.09 across, on a line between voxel centres (the grid starts two voxels below
+    // the bounds' minimum, so centres sit at +-0.05 from the axis): no voxel centre lies in the rod.
+    const SdfNodePtr dumbbell = make_union({make_transform(make_sphere(0.5), translation(Vec3(-1, 0, 0))),
+                                            make_transform(make_sphere(0.5), translation(Vec3(1, 0, 0))),
+                                            make_capsule(Vec3(-1, 0, 0), Vec3(1, 0, 0), 0.045)});
+    VoxelQuadOptions cut;
+    cut.join_thin_parts = false;
+    EXPECT_EQ(mesh_of(dumbbell, cut, st).components.size(), 2u);  // the rod is lost between the centres
+    const MeshReport joined = mesh_of(dumbbell, VoxelQuadOptions{}, st);
+    EXPECT_TRUE(joined.validity.valid) << validity_summary(joined);
+    EXPECT_EQ(genera(joined), std::vector<int>{0});
+    EXPECT_GT(st.thin_voxels, 0u);
+    // Balls apart by more than a voxel stay apart.
+    const MeshReport apart = mesh_of(make_union({make_transform(make_sphere(0.5), translation(Vec3(-1, 0, 0))),
+                                                 make_transform(make_sphere(0.5), translation(Vec3(0.2, 0, 0)))}),
+                                     VoxelQuadOptions{}, st);
+    EXPECT_EQ(apart.components.size(), 2u);
+    EXPECT_EQ(st.thin_voxels, 0u);
+
+    // A ball with a cavity holding one voxel centre (at 0.05, 0.05, 0.05): a bubble, filled.
+    const SdfNodePtr bubble = make_difference({make_sphere(1.0), make_transform(make_sphere(0.07), translation(Vec3(0.05, 0.05, 0.05)))});
+    VoxelQuadOptions keep;
+    keep.min_part_voxels = 0;
+    EXPECT_EQ(mesh_of(bubble, keep, st).components.size(), 2u);
+    const MeshReport filled = mesh_of(bubble, VoxelQuadOptions{}, st);
+    EXPECT_EQ(filled.components.size(), 1u);
+    EXPECT_EQ(st.filled_bubbles, 1u);
+    EXPECT_TRUE(filled.validity.valid) << validity_summary(filled);
+}

@@ -528,10 +528,10 @@ int run_mesh(const MeshArgs& a) {
         }
         if (r.method_used == MeshMethod::Voxel) {
             if (!r.fallback_reason.empty()) std::printf("fallback: %s: voxel quads instead\n", r.fallback_reason.c_str());
-            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels filled to join parts touching along an edge, %zu specks dropped, %zu points split, "
+            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels joining the pieces of thin parts, %zu voxels filled to join parts touching along an edge, %zu specks dropped, %zu points split, "
                         "inside from %s, %zu vertices kept off the surface where faces crossed\n",
                         r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2], r.voxel.voxel_size, r.voxel.faces,
-                        r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
+                        r.voxel.thin_voxels, r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
         }
         std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
@@ -592,7 +592,7 @@ int run_mesh(const MeshArgs& a) {
         }
         if (r.method_used == MeshMethod::Voxel) {
             j["voxel"] = {{"grid", {r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2]}}, {"faces", r.voxel.faces},
-                          {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"split_vertices", r.voxel.split_vertices},
+                          {"thin_voxels", r.voxel.thin_voxels}, {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"filled_bubbles", r.voxel.filled_bubbles}, {"split_vertices", r.voxel.split_vertices},
                           {"inside_from_distance", r.voxel.inside_from_distance}};
             j["seconds"]["voxel_quads"] = r.seconds_voxel;
         }

@@ -83,6 +83,112 @@ struct Face {
     Vec3 centre = Vec3::Zero();       // the face's centre
 };
 
+// Parts of the solid thinner than a voxel (a tail, a horn tip, a spoke) can miss every voxel centre along a
+// stretch, which cuts the voxel solid into pieces the true solid does not have. Outside voxels that hold some
+// of the solid (an inside point among 8 samples at their octant centres: "thin" voxels) mark where such a
+// part runs; chains of them that join two pieces become inside, shortest chains first, until every piece
+// reachable that way is joined (a Kruskal forest over the pieces, bridges measured in voxels). Pieces no chain
+// reaches stay apart: they are apart in the solid too, or closer than the grid can tell. Needs the distance
+// (the samples and the choice of voxels near the surface). Returns the number of voxels made inside; their
+// distances are set just inside, so the crossings of their faces lie near the chain's axis.
+size_t join_thin_parts(const Grid& g, const SceneSource& surface, std::vector<uint8_t>& inside, std::vector<float>& distance) {
+    const size_t count = g.voxel_count();
+    auto coords = [&](size_t v, int c[3]) {
+        c[0] = int(v % size_t(g.n[0]));
+        c[1] = int((v / size_t(g.n[0])) % size_t(g.n[1]));
+        c[2] = int(v / (size_t(g.n[0]) * size_t(g.n[1])));
+    };
+    auto for_each_face_neighbour = [&](size_t v, auto&& visit) {
+        int c[3];
+        coords(v, c);
+        for (int a = 0; a < 3; ++a)
+            for (int s = -1; s <= 1; s += 2) {
+                int d[3] = {c[0], c[1], c[2]};
+                d[a] += s;
+                // The outer two layers stay outside (see the caller).
+                if (d[a] < 2 || d[a] >= g.n[a] - 2) continue;
+                visit(g.voxel(d[0], d[1], d[2]));
+            }
+    };
+    // Pieces: face-connected inside parts.
+    std::vector<uint32_t> label(count, UINT32_MAX);
+    uint32_t pieces = 0;
+    {
+        std::vector<size_t> stack;
+        for (size_t v0 = 0; v0 < count; ++v0) {
+            if (!inside[v0] || label[v0] != UINT32_MAX) continue;
+            label[v0] = pieces;
+            stack.assign(1, v0);
+            while (!stack.empty()) {
+                const size_t v = stack.back();
+                stack.pop_back();
+                for_each_face_neighbour(v, [&](size_t w) {
+                    if (inside[w] && label[w] == UINT32_MAX) label[w] = pieces, stack.push_back(w);
+                });
+            }
+            ++pieces;
+        }
+    }
+    if (pieces < 2) return 0;
+    // Thin voxels: outside, within reach of the surface, with an inside octant sample.
+    std::vector<uint8_t> thin(count, 0);
+    const double reach = 0.5 * std::sqrt(3.0) * g.h;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            if (inside[v] || !(distance[v] < reach)) continue;
+            int c[3];
+            coords(v, c);
+            if (c[0] < 2 || c[1] < 2 || c[2] < 2 || c[0] >= g.n[0] - 2 || c[1] >= g.n[1] - 2 || c[2] >= g.n[2] - 2) continue;
+            const Vec3 centre = g.centre(c[0], c[1], c[2]);
+            for (int o = 0; o < 8 && !thin[v]; ++o) {
+                const Vec3 q = centre + 0.25 * g.h * Vec3((o & 1) ? 1 : -1, (o & 2) ? 1 : -1, (o & 4) ? 1 : -1);
+                if (surface.signed_distance(q) < 0.0) thin[v] = 1;
+            }
+        }
+    });
+    // Grow every piece through thin voxels at once (breadth first, in voxel order: deterministic); where two
+    // fronts meet, a bridge between their pieces of length (steps from one + steps from the other + 1).
+    std::vector<uint32_t> from(count, UINT32_MAX);  // the thin voxel's predecessor (a piece voxel or a thin one)
+    std::vector<uint32_t> steps(count, 0);
+    std::vector<size_t> front, next;
+    for (size_t v = 0; v < count; ++v)
+        if (inside[v]) front.push_back(v);
+    struct Bridge {
+        uint32_t length;
+        size_t a, b;  // adjacent voxels reached from two different pieces
+    };
+    std::vector<Bridge> bridges;
+    while (!front.empty()) {
+        next.clear();
+        for (size_t v : front)
+            for_each_face_neighbour(v, [&](size_t w) {
+                if (label[w] == UINT32_MAX && thin[w]) {
+                    label[w] = label[v];
+                    from[w] = uint32_t(v);
+                    steps[w] = steps[v] + 1;
+                    next.push_back(w);
+                } else if (label[w] != UINT32_MAX && label[w] != label[v]) {
+                    bridges.push_back({steps[v] + steps[w], v, w});
+                }
+            });
+        front.swap(next);
+    }
+    std::stable_sort(bridges.begin(), bridges.end(), [](const Bridge& x, const Bridge& y) { return x.length < y.length; });
+    UnionFind joined(pieces);
+    size_t made = 0;
+    for (const Bridge& b : bridges) {
+        if (joined.find(label[b.a]) == joined.find(label[b.b])) continue;
+        joined.unite(label[b.a], label[b.b]);
+        for (size_t end : {b.a, b.b})
+            for (size_t v = end; !inside[v]; v = from[v]) {
+                inside[v] = 1;
+                distance[v] = float(-0.1 * g.h);
+                ++made;
+            }
+    }
+    return made;
+}
+
 }  // namespace
 
 PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface, const VoxelQuadOptions& options,
@@ -137,6 +243,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         for (int j = 0; j < g.n[1]; ++j)
             for (int i = 0; i < g.n[0]; ++i)
                 if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1) inside[g.voxel(i, j, k)] = 0;
+    if (from_distance && options.join_thin_parts) st.thin_voxels = join_thin_parts(g, *surface, inside, distance);
     // Two inside voxels meeting along an edge only (the other two around it outside) would put four faces
     // on that edge. The outside voxel nearer the surface of the two joins the inside, so the solids that
     // touch there become one (the union of touching parts); repeated until no such edge is left (the
@@ -170,40 +277,49 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         return filled;
     };
     for (size_t filled = fill_edge_contacts(); filled > 0; filled = fill_edge_contacts()) st.filled_voxels += filled;
-    // Specks (after the joining, so a chain of voxels meeting along edges counts as one part): face-connected inside parts of fewer than min_part_voxels voxels (a part the grid barely
-    // resolves, such as where a broken mesh's fin tips the winding number over 1/2) go outside, unless
-    // there is nothing else.
+    // Specks (after the joining, so a chain of voxels meeting along edges counts as one part): face-connected
+    // inside parts of fewer than min_part_voxels voxels (a part the grid barely resolves, such as where a
+    // broken mesh's fin tips the winding number over 1/2) go outside, unless there is nothing else; and
+    // enclosed outside parts that small (bubbles, as where a soup's double layers dip the winding number below
+    // 1/2 inside the solid) go inside. Neither makes new edge contacts: each part meets the others only in
+    // faces (after the filling above) or in single points.
     if (options.min_part_voxels > 1) {
-        std::vector<uint32_t> part(inside.size(), UINT32_MAX);
-        std::vector<size_t> part_size;
-        std::vector<size_t> stack;
-        for (size_t v0 = 0; v0 < inside.size(); ++v0) {
-            if (!inside[v0] || part[v0] != UINT32_MAX) continue;
-            const uint32_t id = uint32_t(part_size.size());
-            part_size.push_back(0);
-            stack.assign(1, v0);
-            part[v0] = id;
-            while (!stack.empty()) {
-                const size_t v = stack.back();
-                stack.pop_back();
-                ++part_size[id];
-                const int i = int(v % size_t(g.n[0])), j = int((v / size_t(g.n[0])) % size_t(g.n[1])),
-                          k = int(v / (size_t(g.n[0]) * size_t(g.n[1])));
-                const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
-                for (const auto& c : nb) {
-                    if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= g.n[0] || c[1] >= g.n[1] || c[2] >= g.n[2]) continue;
-                    const size_t w = g.voxel(c[0], c[1], c[2]);
-                    if (inside[w] && part[w] == UINT32_MAX) part[w] = id, stack.push_back(w);
+        auto small_parts = [&](uint8_t value, size_t& parts, size_t& voxels) {
+            std::vector<uint32_t> part(inside.size(), UINT32_MAX);
+            std::vector<size_t> part_size;
+            std::vector<size_t> stack;
+            for (size_t v0 = 0; v0 < inside.size(); ++v0) {
+                if (inside[v0] != value || part[v0] != UINT32_MAX) continue;
+                const uint32_t id = uint32_t(part_size.size());
+                part_size.push_back(0);
+                stack.assign(1, v0);
+                part[v0] = id;
+                while (!stack.empty()) {
+                    const size_t v = stack.back();
+                    stack.pop_back();
+                    ++part_size[id];
+                    const int i = int(v % size_t(g.n[0])), j = int((v / size_t(g.n[0])) % size_t(g.n[1])),
+                              k = int(v / (size_t(g.n[0]) * size_t(g.n[1])));
+                    const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+                    for (const auto& c : nb) {
+                        if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= g.n[0] || c[1] >= g.n[1] || c[2] >= g.n[2]) continue;
+                        const size_t w = g.voxel(c[0], c[1], c[2]);
+                        if (inside[w] == value && part[w] == UINT32_MAX) part[w] = id, stack.push_back(w);
+                    }
                 }
             }
-        }
-        const size_t largest = part_size.empty() ? 0 : *std::max_element(part_size.begin(), part_size.end());
-        for (size_t v = 0; v < inside.size(); ++v)
-            if (inside[v] && part_size[part[v]] < size_t(options.min_part_voxels) && part_size[part[v]] < largest) {
-                inside[v] = 0;
-                ++st.dropped_voxels;
-            }
-        for (size_t n : part_size) st.dropped_parts += n < size_t(options.min_part_voxels) && n < largest;
+            // The largest part stays (for the outside: the exterior, which holds the grid's outer layers).
+            const size_t largest = part_size.empty() ? 0 : *std::max_element(part_size.begin(), part_size.end());
+            auto small = [&](size_t n) { return n < size_t(options.min_part_voxels) && n < largest; };
+            for (size_t v = 0; v < inside.size(); ++v)
+                if (inside[v] == value && small(part_size[part[v]])) {
+                    inside[v] = value ? 0 : 1;
+                    ++voxels;
+                }
+            for (size_t n : part_size) parts += small(n);
+        };
+        small_parts(1, st.dropped_parts, st.dropped_voxels);
+        small_parts(0, st.filled_bubbles, st.bubble_voxels);
     }
     for (uint8_t x : inside) st.inside_voxels += x;
 

@@ -40,8 +40,13 @@ struct VoxelQuadOptions {
     bool snap_to_surface = true;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
     bool untangle = true;
+    // Join the pieces that a part thinner than a voxel (a tail, a spoke) falls into where it misses the voxel
+    // centres: outside voxels holding some of the solid (at one of 8 octant samples) become inside along the
+    // shortest chains between pieces. Needs a source with a distance.
+    bool join_thin_parts = true;
     // Inside parts (face-connected) of fewer voxels than this are dropped as specks below the resolution,
-    // unless they are the largest part; 0 or 1 keeps everything.
+    // unless they are the largest part, and enclosed outside parts (bubbles) that small are filled; 0 or 1
+    // keeps everything.
     int min_part_voxels = 8;
     // Refuse grids with more voxels along an axis than this (InputError), rather than exhaust memory.
     int max_voxels_per_axis = 1024;
@@ -53,6 +58,8 @@ struct VoxelQuadStats {
     size_t inside_voxels = 0;
     size_t faces = 0;
     size_t dropped_parts = 0, dropped_voxels = 0;  // specks below min_part_voxels
+    size_t filled_bubbles = 0, bubble_voxels = 0;  // enclosed outside parts below min_part_voxels, filled
+    size_t thin_voxels = 0;     // outside voxels taken inside to join the pieces of thin parts
     size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
