@@ -1,6 +1,8 @@
 // The command line as a user meets it: exit codes, messages that name the file and field, no partial output.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include <cstdlib>
@@ -230,6 +232,38 @@ TEST_F(Cli, MeshRefusesBadOutputsAndTinyQuadsWritingNothing) {
 
 // Voxel quads from the command line: the safety net's output is a valid mesh of the right genus whose count
 // follows the requested one, and the stats say which method made it.
+TEST_F(Cli, MeshOfTouchingAndSeparateCubesSaysWhichPartsMerged) {
+    // Three unit cubes as separate pieces of triangles: two sharing the face x = 1, one 1.5 away.
+    auto cubes = [](const std::vector<double>& xs) {
+        std::string obj;
+        int base = 1;
+        for (double x0 : xs) {
+            for (int c = 0; c < 8; ++c)
+                obj += "v " + std::to_string(x0 + (c & 1)) + " " + std::to_string((c >> 1) & 1) + " " + std::to_string((c >> 2) & 1) + "\n";
+            const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+            for (const auto& f : q)
+                obj += "f " + std::to_string(base + f[0]) + " " + std::to_string(base + f[1]) + " " + std::to_string(base + f[2]) + " " +
+                       std::to_string(base + f[3]) + "\n";
+            base += 8;
+        }
+        return obj;
+    };
+    write("cubes.obj", cubes({0.0, 1.0, 3.5}));
+    const CliRun r = run("mesh " + path("cubes.obj") + " --method voxel --quads 800 -o " + path("c.obj") + " --stats " + path("c.json"));
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("3 pieces of triangles"), std::string::npos) << r.out;
+    std::ifstream in(path("c.json"));
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["input_mesh_pieces"].get<int>(), 3);
+    ASSERT_EQ(j["components"].size(), 2u);
+    // One part is the 2 x 1 x 1 box the touching cubes make, the other the lone cube.
+    std::vector<double> widths;
+    for (const auto& c : j["components"]) widths.push_back(c["bounds"][1][0].get<double>() - c["bounds"][0][0].get<double>());
+    std::sort(widths.begin(), widths.end());
+    EXPECT_NEAR(widths[0], 1.0, 0.05);
+    EXPECT_NEAR(widths[1], 2.0, 0.05);
+}
+
 TEST_F(Cli, MeshByVoxelQuadsIsValidAndSaysSo) {
     write("torus.json", R"({"root": {"type": "torus", "major_radius": 1.0, "minor_radius": 0.4}})");
     const CliRun r = run("mesh " + path("torus.json") + " --method voxel --quads 600 -o " + path("t.obj") + " --stats " + path("t.json"));

@@ -216,7 +216,7 @@ struct QuadTarget {
 };
 
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
-                                  const QuadTarget* auto_resolution = nullptr) {
+                                  const QuadTarget* auto_resolution = nullptr, size_t* mesh_components = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
@@ -233,6 +233,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     lo.repair.open = a.open;
     lo.repair.winding.resolution = a.resolution.value_or(AcquisitionOptions{}.resolution);  // one voxel per pixel
     LoadedScene scene = load_scene(a.input, lo);
+    if (mesh_components) *mesh_components = scene.mesh_components;
     AcquisitionOptions ao;
     if (scene.acquisition.views) ao.views = *scene.acquisition.views;
     if (scene.acquisition.resolution) ao.resolution = *scene.acquisition.resolution;
@@ -503,7 +504,8 @@ int run_mesh(const MeshArgs& a) {
     InputArgs in = a.in;
     std::unique_ptr<SceneSource> source;
     const QuadTarget target{a.quad_size, a.quads};
-    const RangeImageSet set = obtain_range_images(in, &source, &target);
+    size_t mesh_components = 0;
+    const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.quads.write_uv = a.uv;
@@ -537,6 +539,11 @@ int run_mesh(const MeshArgs& a) {
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
                     rep.irregular_vertices, rep.boundary_loops, 100.0 * rep.good_corner_fraction);
         std::printf("check: %s\n", validity_summary(rep).c_str());
+        if (mesh_components > 0 && mesh_components != rep.components.size())
+            std::printf("parts: the input's %zu pieces of triangles (connected by shared vertices) make %zu closed "
+                        "parts: pieces that touch or overlap are one solid, and so are pieces closer than the "
+                        "resolution can tell (bounds of each part in --stats, \"components\")\n",
+                        mesh_components, rep.components.size());
     }
     if (a.verbose) {
         if (r.param && !a.no_repair) std::printf("repair: %s\n", repair_summary(r.param->repair).c_str());
@@ -609,6 +616,13 @@ int run_mesh(const MeshArgs& a) {
         nlohmann::json genus = nlohmann::json::array();
         for (const auto& c : rep.components) genus.push_back(c.genus);
         j["genus"] = genus;
+        nlohmann::json components = nlohmann::json::array();
+        for (const auto& c : rep.components)
+            components.push_back({{"faces", c.faces}, {"genus", c.genus}, {"closed", c.closed},
+                                  {"bounds", {{c.bounds.min().x(), c.bounds.min().y(), c.bounds.min().z()},
+                                              {c.bounds.max().x(), c.bounds.max().y(), c.bounds.max().z()}}}});
+        j["components"] = components;
+        if (mesh_components > 0) j["input_mesh_pieces"] = mesh_components;
         j["good_corner_fraction"] = rep.good_corner_fraction;
         j["self_intersecting_pairs"] = rep.self_intersecting_pairs;
         j["repair"] = r.param && !a.no_repair ? repair_json(r.param->repair) : nlohmann::json(nullptr);
@@ -930,6 +944,9 @@ int main(int argc, char** argv) {
     } catch (const IoError& e) {
         std::fprintf(stderr, "rangequad: error: %s\n", e.what());
         return 2;
+    } catch (const SolverError& e) {
+        std::fprintf(stderr, "rangequad: error: %s\n", e.what());
+        return 1;
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "rangequad: internal error: out of memory\n");
         return 1;

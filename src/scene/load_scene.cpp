@@ -43,6 +43,7 @@ LoadedScene load_scene(const std::string& path, const SceneLoadOptions& options)
             RepairedMesh repaired = make_repaired_mesh_source(read_triangle_mesh(path), options.repair, options.mesh, path);
             out.source = std::move(repaired.source);
             out.repair_summary = std::move(repaired.summary);
+            out.mesh_components = repaired.analysis.components;
             return out;
         }
         case SceneKind::OpenScadCsg:

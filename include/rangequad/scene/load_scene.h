@@ -31,6 +31,7 @@ struct LoadedScene {
     SceneAcquisitionSettings acquisition;  // only scene files carry settings
     std::string name;
     std::string repair_summary;  // meshes: what analyze_mesh found and which source was built
+    size_t mesh_components = 0;  // meshes: pieces of the input triangles connected by shared vertices
 };
 
 // Opens `path` (or the built-in default scene when path is empty). Throws InputError for an unknown kind
