@@ -539,7 +539,7 @@ int run_mesh(const MeshArgs& a) {
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
                     rep.irregular_vertices, rep.boundary_loops, 100.0 * rep.good_corner_fraction);
         std::printf("check: %s\n", validity_summary(rep).c_str());
-        if (mesh_components > 0 && mesh_components != rep.components.size())
+        if (mesh_components > 0 && mesh_components != rep.components.size() && !a.in.open)
             std::printf("parts: the input's %zu pieces of triangles (connected by shared vertices) make %zu closed "
                         "parts: pieces that touch or overlap are one solid, and so are pieces closer than the "
                         "resolution can tell (bounds of each part in --stats, \"components\")\n",
