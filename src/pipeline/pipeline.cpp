@@ -1,5 +1,8 @@
 #include "rangequad/pipeline/pipeline.h"
 
+#include <algorithm>
+#include <optional>
+
 #include <chrono>
 #include <string>
 
@@ -27,10 +30,15 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
         throw SolverError("the range images have " + std::to_string(set.sample_count()) + " samples, above the " +
                           std::to_string(options.max_param_samples) +
                           " the parametrization takes in reasonable time (--max-param-samples; fewer quads or a lower --resolution reduce it)");
+    // Noisy scans (views without normals) smoothed first: see scan_smoothing.h.
+    std::optional<RangeImageSet> smoothed;
+    if (options.smooth_scans && std::any_of(set.views.begin(), set.views.end(), [](const RangeView& v) { return !v.has_normals(); }))
+        smoothed = smooth_scan_views(set, options.scan_smoothing, &out.scan_smoothing);
+    const RangeImageSet& images = smoothed ? *smoothed : set;
     stage("atlas");
-    out.seconds.atlas = timed([&] { out.atlas = build_atlas(set, options.atlas); });
+    out.seconds.atlas = timed([&] { out.atlas = build_atlas(images, options.atlas); });
     stage("field");
-    out.seconds.field = timed([&] { out.field = compute_atlas_field(out.atlas, set, options.field); });
+    out.seconds.field = timed([&] { out.field = compute_atlas_field(out.atlas, images, options.field); });
     stage("param");
     out.seconds.param = timed([&] { out.param = compute_parametrization(out.atlas, out.field, options.param); });
     return out;

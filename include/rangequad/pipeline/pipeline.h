@@ -4,6 +4,7 @@
 #include <functional>
 #include <string>
 
+#include "rangequad/acquire/scan_smoothing.h"
 #include "rangequad/atlas/atlas.h"
 #include "rangequad/core/range_image.h"
 #include "rangequad/field/atlas_field.h"
@@ -19,6 +20,10 @@ namespace rangequad {
 constexpr double kDefaultTargetQuads = 3000.0;
 
 struct PipelineOptions {
+    // Range images without normals (scans) whose noise is large against their pixel spacing are smoothed by
+    // local plane fits before the atlas (scan_smoothing.h); exact ones are left alone.
+    bool smooth_scans = true;
+    ScanSmoothingOptions scan_smoothing;
     AtlasOptions atlas;
     AtlasFieldOptions field;
     ParamOptions param;
@@ -41,6 +46,7 @@ struct StageSeconds {
 };
 
 struct ParametrizedAtlas {
+    ScanSmoothingReport scan_smoothing;  // per view: the plane radius (0: had normals)
     Atlas atlas;
     AtlasField field;
     Parametrization param;
