@@ -34,7 +34,39 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
     std::optional<RangeImageSet> smoothed;
     if (options.smooth_scans && std::any_of(set.views.begin(), set.views.end(), [](const RangeView& v) { return !v.has_normals(); }))
         smoothed = smooth_scan_views(set, options.scan_smoothing, &out.scan_smoothing);
-    const RangeImageSet& images = smoothed ? *smoothed : set;
+    const RangeImageSet* images_ptr = smoothed ? &*smoothed : &set;
+    // Range images far finer than the quads (scans made elsewhere) thinned to a few pixels per quad edge.
+    // The quad size here is a lower bound when it comes from the count (the area as the largest area one view
+    // sees), so no view ends up with fewer pixels per quad than asked.
+    std::optional<RangeImageSet> decimated;
+    if (options.decimate) {
+        double h = options.param.quad_size;
+        if (!(h > 0.0)) {
+            double seen = 0.0;
+            for (const RangeView& view : images_ptr->views) {
+                double a = 0.0;
+                for (int v = 0; v < view.height(); ++v)
+                    for (int u = 0; u < view.width(); ++u) {
+                        const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
+                        for (uint32_t k = view.sample_offset[p]; k < view.sample_offset[p + 1]; ++k) {
+                            const double f = view.camera.projection == Projection::Orthographic
+                                                 ? view.camera.pixel_spacing
+                                                 : view.camera.camera_point(u, v, view.depth[k]).z() / view.camera.fx;
+                            a += f * f;
+                        }
+                    }
+                seen = std::max(seen, a);
+            }
+            const double target = options.param.target_quads > 0.0 ? options.param.target_quads : kDefaultTargetQuads;
+            h = std::sqrt(seen / target);
+        }
+        if (h > 0.0) {
+            decimated = decimate_range_images(*images_ptr, h, options.decimation, &out.decimation);
+            if (out.decimation.samples_after == out.decimation.samples_before) decimated.reset();
+            else images_ptr = &*decimated;
+        }
+    }
+    const RangeImageSet& images = *images_ptr;
     stage("atlas");
     out.seconds.atlas = timed([&] { out.atlas = build_atlas(images, options.atlas); });
     stage("field");

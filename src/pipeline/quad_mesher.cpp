@@ -77,7 +77,14 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
     VoxelQuadOptions vo;
     vo.voxel_size = kVoxelPerQuadSize * out.quad_size;
     vo.snap_to_surface = options.quads.snap_to_surface;
-    out.mesh = voxel_quad_mesh(set, surface, vo, &out.voxel);
+    try {
+        out.mesh = voxel_quad_mesh(set, surface, vo, &out.voxel);
+    } catch (const InputError& e) {
+        if (out.fallback_reason.empty()) throw;
+        // Range images that bound no solid (one scan, a terrain): say what to do.
+        throw InputError(std::string(e.what()) + "; the fallback was needed because " + out.fallback_reason +
+                         ": if the surface is meant to stay open (a single scan, a terrain), use --open");
+    }
     out.method_used = MeshMethod::Voxel;
     out.seconds_voxel = seconds_since(t);
     if (options.progress) options.progress("check");

@@ -4,6 +4,7 @@
 #include <functional>
 #include <string>
 
+#include "rangequad/acquire/range_image_decimation.h"
 #include "rangequad/acquire/scan_smoothing.h"
 #include "rangequad/atlas/atlas.h"
 #include "rangequad/core/range_image.h"
@@ -24,6 +25,9 @@ struct PipelineOptions {
     // local plane fits before the atlas (scan_smoothing.h); exact ones are left alone.
     bool smooth_scans = true;
     ScanSmoothingOptions scan_smoothing;
+    // Range images with far more pixels per quad edge than needed are thinned (range_image_decimation.h).
+    bool decimate = true;
+    DecimationOptions decimation;
     AtlasOptions atlas;
     AtlasFieldOptions field;
     ParamOptions param;
@@ -47,6 +51,7 @@ struct StageSeconds {
 
 struct ParametrizedAtlas {
     ScanSmoothingReport scan_smoothing;  // per view: the plane radius (0: had normals)
+    DecimationReport decimation;         // per view: the factor (1: kept); empty when not looked at
     Atlas atlas;
     AtlasField field;
     Parametrization param;
