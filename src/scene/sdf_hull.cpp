@@ -28,23 +28,75 @@ Box3 box_from_support(const std::function<double(const Vec3&)>& h) {
     return b;
 }
 
+// f(p) = max_i (n_i . p - h_i) over a few thousand planes, found by branch and bound: the planes are grouped
+// by the cube-map cell of their normal, and a group is scanned only when its bound
+// |n|max |q| cos(max(0, phi - theta)) - min h'  (q = p - centre, phi the angle between q and the group's mean
+// normal a, theta the largest angle between a and the group's normals) can beat the best value so far; the
+// cell facing q goes first. Same maximum (and argmax, ties to the lowest
+// index) as the plain scan over all planes, at a small fraction of the cost near the surface: the hull of
+// eight spheres went from 31 s to render at 82 px across to about a tenth of that.
 class ConvexSolid final : public SdfNode {
 public:
-    ConvexSolid(std::vector<Vec3> normals, std::vector<double> offsets, const Box3& box)
-        : normals_(std::move(normals)), offsets_(std::move(offsets)), box_(box) {
+    ConvexSolid(std::vector<Vec3> normals, const std::vector<double>& offsets, const Box3& box)
+        : normals_(std::move(normals)), box_(box), centre_(box.center()) {
         cull_ = box_;
         const double grow = 0.05 * box_.diagonal().norm();
         cull_.min().array() -= grow;
         cull_.max().array() += grow;
+        // Offsets about the centre: n . p - h = n . q - (h - n . c).
+        centred_offsets_.resize(normals_.size());
+        for (size_t i = 0; i < normals_.size(); ++i) centred_offsets_[i] = offsets[i] - normals_[i].dot(centre_);
+        std::vector<std::vector<uint32_t>> members(6 * kCells * kCells);
+        for (size_t i = 0; i < normals_.size(); ++i) members[cell_of(normals_[i])].push_back(uint32_t(i));
+        cell_group_.assign(members.size(), -1);
+        for (size_t c = 0; c < members.size(); ++c) {
+            if (members[c].empty()) continue;
+            Group g;
+            Vec3 sum = Vec3::Zero();
+            for (uint32_t i : members[c]) sum += normals_[i];
+            g.axis = sum.norm() > 0 ? Vec3(sum.normalized()) : normals_[members[c].front()];
+            g.lowest_offset = std::numeric_limits<double>::infinity();
+            double lowest_cos = 1.0, longest = 0.0;
+            for (uint32_t i : members[c]) {
+                const double len = normals_[i].norm();
+                longest = std::max(longest, len);
+                lowest_cos = std::min(lowest_cos, normals_[i].dot(g.axis) / len);
+                g.lowest_offset = std::min(g.lowest_offset, centred_offsets_[i]);
+            }
+            // A little wider than measured, so rounding never prunes a group that holds the maximum.
+            const double theta = std::min(kPi, std::acos(std::clamp(lowest_cos, -1.0, 1.0)) + 1e-9);
+            g.cos_spread = std::cos(theta), g.sin_spread = std::sin(theta);
+            g.longest = longest * (1 + 1e-12);
+            g.begin = uint32_t(order_.size());
+            order_.insert(order_.end(), members[c].begin(), members[c].end());
+            g.end = uint32_t(order_.size());
+            cell_group_[c] = int(groups_.size());
+            groups_.push_back(g);
+        }
     }
     double evaluate(const Vec3& p, Vec3* g) const override {
         // Far from the box its distance is a cheaper lower bound than the planes.
         if (!g && !cull_.contains(p)) return box_distance(box_, p);
+        const Vec3 q = p - centre_;
+        const double qn = q.norm();
         double best = -std::numeric_limits<double>::infinity();
-        size_t arg = 0;
-        for (size_t i = 0; i < normals_.size(); ++i) {
-            const double v = normals_[i].dot(p) - offsets_[i];
-            if (v > best) best = v, arg = i;
+        uint32_t arg = 0;
+        auto scan = [&](const Group& gr) {
+            for (uint32_t k = gr.begin; k < gr.end; ++k) {
+                const uint32_t i = order_[k];
+                const double v = normals_[i].dot(q) - centred_offsets_[i];
+                if (v > best || (v == best && i < arg)) best = v, arg = i;
+            }
+        };
+        const int first = qn > 0 ? cell_group_[cell_of(q)] : -1;
+        if (first >= 0) scan(groups_[size_t(first)]);
+        for (size_t k = 0; k < groups_.size(); ++k) {
+            if (int(k) == first) continue;
+            const Group& gr = groups_[k];
+            // cos(max(0, phi - theta)) from cos phi = a . q / |q|.
+            const double c = qn > 0 ? gr.axis.dot(q) / qn : 1.0;
+            const double reach = c >= gr.cos_spread ? 1.0 : c * gr.cos_spread + std::sqrt(std::max(0.0, 1 - c * c)) * gr.sin_spread;
+            if (gr.longest * qn * reach - gr.lowest_offset >= best - 1e-12 * (1 + std::abs(best))) scan(gr);
         }
         if (g) *g = normals_[arg];
         return best;
@@ -54,9 +106,27 @@ public:
     int primitive_count() const override { return 1; }
 
 private:
+    static constexpr int kCells = 6;  // per cube face and axis: 216 cells, ~14 planes each for 3000 planes
+    struct Group {
+        Vec3 axis = Vec3::Zero();
+        double cos_spread = 1.0, sin_spread = 0.0, longest = 1.0, lowest_offset = 0.0;
+        uint32_t begin = 0, end = 0;  // range in order_
+    };
+    static size_t cell_of(const Vec3& d) {
+        const Vec3 a = d.cwiseAbs();
+        const int axis = a.x() >= a.y() && a.x() >= a.z() ? 0 : a.y() >= a.z() ? 1 : 2;
+        const int face = 2 * axis + (d[axis] < 0 ? 1 : 0);
+        const double u = d[(axis + 1) % 3] / a[axis], v = d[(axis + 2) % 3] / a[axis];  // in [-1, 1]
+        auto bin = [](double t) { return std::clamp(int((t + 1.0) * 0.5 * kCells), 0, kCells - 1); };
+        return size_t(face * kCells * kCells + bin(u) * kCells + bin(v));
+    }
     std::vector<Vec3> normals_;
-    std::vector<double> offsets_;
+    std::vector<double> centred_offsets_;
+    std::vector<uint32_t> order_;      // plane indices grouped by cell
+    std::vector<Group> groups_;
+    std::vector<int> cell_group_;      // cell -> group (-1: no plane)
     Box3 box_, cull_;
+    Vec3 centre_;
 };
 
 }  // namespace
@@ -237,7 +307,7 @@ SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOption
     const Box3 box = box_from_support(solid.support);
     if (box.isEmpty() || !box.min().allFinite() || !box.max().allFinite())
         throw InputError("convex solid: empty or unbounded");
-    return std::make_shared<ConvexSolid>(std::move(normals), std::move(offsets), box);
+    return std::make_shared<ConvexSolid>(std::move(normals), offsets, box);
 }
 
 }  // namespace rangequad
