@@ -337,6 +337,21 @@ TEST(OpenScadGeometry, MinkowskiWithSphereRoundsABox) {
     EXPECT_NEAR(f(nc, 1.5, 0, 0), 0.25, 1e-12);
 }
 
+// The offset of a difference's distance bound would plug the bore (the subtracted cylinder pokes out of the
+// plate by 1, less than the radius 1.5): refused, naming the minkowski and the difference with their lines.
+TEST(OpenScadGeometry, MinkowskiOfADifferenceIsRefusedNamingIt) {
+    const std::string msg = error_of(
+        "minkowski() {\n difference() {\n  cube(size = [10, 10, 4]);\n"
+        "  multmatrix([[1,0,0,5],[0,1,0,5],[0,0,1,-1],[0,0,0,1]]) { cylinder(h = 6, r1 = 3, r2 = 3); }\n }\n"
+        " sphere(r = 1.5);\n}");
+    EXPECT_EQ(msg.rfind("m.csg: line 1: minkowski() is not supported (", 0), 0u) << msg;
+    EXPECT_NE(msg.find("contains difference() at line 2"), std::string::npos) << msg;
+    // The same parts rounded first and drilled afterwards are read.
+    EXPECT_NO_THROW(parse_openscad_csg(
+        "difference() { minkowski() { cube(size = [10, 10, 4]); sphere(r = 1.5); }\n"
+        "multmatrix([[1,0,0,5],[0,1,0,5],[0,0,1,-3],[0,0,0,1]]) { cylinder(h = 10, r1 = 1.5, r2 = 1.5); } }", "m.csg"));
+}
+
 TEST(OpenScadGeometry, ScadWithoutOpenScadSaysWhatToDo) {
     OpenScadOptions o;
     o.openscad_program = "rangequad-no-such-openscad";

@@ -399,7 +399,16 @@ private:
             if (parts.empty()) return nullptr;
             return make_convex_solid(convex_minkowski_sum(std::move(parts)));
         }
-        // Not all convex: the first child offset by the spheres that follow.
+        // Not all convex: the first child offset by the spheres that follow. The offset f - r is the sum only
+        // where f is the exact distance outside the solid. Below a difference() or intersection() f is a bound
+        // (max of the operands) that can be far too small: a bore whose cylinder pokes out of the plate by
+        // less than r is plugged, and creases bulge by up to (sqrt 3 - 1) r. Refuse rather than mesh that.
+        if (const ScadStatement* inexact = inexact_distance_below(*kids.front()))
+            unsupported(st, "minkowski() of a non-convex solid is supported only for unions of primitives and "
+                            "their transforms: child 1 contains " + inexact->name + "() at line " +
+                            std::to_string(inexact->line) + ", whose distance is only a bound, so the rounded "
+                            "offset would fill holes; round the parts first and apply the " + inexact->name +
+                            "() to the results");
         SdfNodePtr base = solid(*kids.front());
         if (!base) return nullptr;
         double r = 0.0;
@@ -412,6 +421,16 @@ private:
         }
         if (shift.norm() > 0) base = make_transform(base, translation(shift));
         return r > 0 ? std::make_shared<Offset3>(base, r) : base;
+    }
+    // The first statement below st (st included, modifiers respected) whose distance is only a bound
+    // outside the solid, where the offset of minkowski() needs the exact one: difference() and
+    // intersection() (the max of their operands). Null when there is none.
+    const ScadStatement* inexact_distance_below(const ScadStatement& st) const {
+        if (skipped(st)) return nullptr;
+        if (st.name == "difference" || st.name == "intersection") return &st;
+        for (const auto& c : st.children)
+            if (const ScadStatement* k = inexact_distance_below(c)) return k;
+        return nullptr;
     }
     // Whether st is certainly a convex solid (so its support function describes it, not its hull).
     bool is_convex(const ScadStatement& st) const {
