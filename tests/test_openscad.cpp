@@ -246,6 +246,32 @@ TEST(OpenScadGeometry, HullOfEightSpheresIsARoundedBox) {
     std::printf("hull of 8 spheres vs rounded box near the surface: worst %.3g (%.3g%% of the diagonal)\n", worst,
                 100 * worst / diag);
     EXPECT_LT(worst, 0.005 * diag);
+    // Equal spheres take the exact path (make_rounded_hull): the signed distance everywhere within the box
+    // grown by 5% (beyond it the box distance), not only near the surface, and no support-plane error.
+    double worst_anywhere = 0.0;
+    for (int i = 0; i < 2000; ++i) {
+        const Vec3 p(0.95 * u(rng), 0.7 * u(rng), 0.45 * u(rng));
+        worst_anywhere = std::max(worst_anywhere, std::abs(hull->evaluate(p) - truth->evaluate(p)));
+    }
+    EXPECT_LT(worst_anywhere, 1e-9);
+}
+
+// Flat and collinear sets of equal spheres: a rounded slab and a capsule, against their distances by hand.
+TEST(OpenScadGeometry, HullOfEqualSpheresInAPlaneOrOnALine) {
+    const SdfNodePtr slab = parse_openscad_csg(
+        "hull() { sphere(r = 1); multmatrix([[1,0,0,4],[0,1,0,0],[0,0,1,0],[0,0,0,1]]) { sphere(r = 1); }"
+        " multmatrix([[1,0,0,0],[0,1,0,3],[0,0,1,0],[0,0,0,1]]) { sphere(r = 1); }"
+        " multmatrix([[1,0,0,4],[0,1,0,3],[0,0,1,0],[0,0,0,1]]) { sphere(r = 1); } }", "m.csg");
+    EXPECT_NEAR(f(slab, 2, 1.5, 3), 2.0, 1e-12);                       // above the rectangle of centres
+    EXPECT_NEAR(f(slab, 2, 1.5, 0), -1.0, 1e-12);                      // on it: one radius deep
+    EXPECT_NEAR(f(slab, 5.2, 4.2, 0), std::sqrt(2 * 1.2 * 1.2) - 1.0, 1e-12);  // beyond a corner centre
+    EXPECT_NEAR(f(slab, 6, 1, 0), 1.0, 1e-12);                         // beside an edge
+    const SdfNodePtr capsule = parse_openscad_csg(
+        "hull() { sphere(r = 0.5); multmatrix([[1,0,0,0],[0,1,0,0],[0,0,1,2],[0,0,0,1]]) { sphere(r = 0.5); }"
+        " multmatrix([[1,0,0,0],[0,1,0,0],[0,0,1,1],[0,0,0,1]]) { sphere(r = 0.5); } }", "m.csg");
+    EXPECT_NEAR(f(capsule, 2, 0, 1), 1.5, 1e-12);
+    EXPECT_NEAR(f(capsule, 0, 0, 4), 1.5, 1e-12);
+    EXPECT_NEAR(f(capsule, 0, 0, 1), -0.5, 1e-12);
 }
 
 TEST(OpenScadGeometry, ExtrusionsMatchAnalyticSolids) {

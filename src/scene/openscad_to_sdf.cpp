@@ -178,6 +178,12 @@ private:
             if (n == "cylinder") return cylinder(st);
             if (n == "polyhedron") return polyhedron(st);
             if (n == "hull") {
+                // Equal spheres (the rounded box idiom): exact and cheap, the centres' hull offset by r.
+                std::vector<Vec3> centres;
+                double r = -1.0;
+                if (!o_.facets && equal_spheres(st.children, Mat4::Identity(), centres, r) && !centres.empty() &&
+                    centres.size() <= 64 && r > 0.0)
+                    return make_rounded_hull(std::move(centres), r);
                 std::optional<ConvexSupport> k = convex_list(st.children);
                 if (!k) return nullptr;
                 return make_convex_solid(*k);
@@ -421,6 +427,30 @@ private:
         }
         if (shift.norm() > 0) base = make_transform(base, translation(shift));
         return r > 0 ? std::make_shared<Offset3>(base, r) : base;
+    }
+    // Whether `list` (under the transform m) holds only spheres of one radius, through groups, hulls and
+    // multmatrix similarities; their centres and radius are appended / set (r < 0 on entry: not yet known).
+    bool equal_spheres(const std::vector<ScadStatement>& list, const Mat4& m, std::vector<Vec3>& centres, double& r) const {
+        for (const auto& c : list) {
+            if (skipped(c)) continue;
+            const std::string& n = c.name;
+            if (is_group(n) || n == "hull") {
+                if (!equal_spheres(c.children, m, centres, r)) return false;
+            } else if (n == "multmatrix") {
+                if (!equal_spheres(c.children, m * matrix(c), centres, r)) return false;
+            } else if (n == "sphere") {
+                const Mat3 a = m.topLeftCorner<3, 3>();
+                const double scale = std::cbrt(std::abs(a.determinant()));
+                if (!(scale > 0) || !(a.transpose() * a).isApprox(scale * scale * Mat3::Identity(), 1e-9)) return false;
+                const double radius = sphere_radius(c) * scale;
+                if (r < 0) r = radius;
+                if (!(radius > 0) || std::abs(radius - r) > 1e-9 * std::max(1.0, r)) return false;
+                centres.push_back(m.topRightCorner<3, 1>());
+            } else {
+                return false;
+            }
+        }
+        return true;
     }
     // The first statement below st (st included, modifiers respected) whose distance is only a bound
     // outside the solid, where the offset of minkowski() needs the exact one: difference() and

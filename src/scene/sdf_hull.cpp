@@ -1,12 +1,14 @@
 // Convex hulls and Minkowski sums of convex primitives through their support functions: the solid is cut out
 // by the supporting planes in a fixed set of directions (see sdf_solids.h and openscad.h for the accuracy).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
 #include <Eigen/LU>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/triangle_geometry.h"
 #include "rangequad/scene/sdf_solids.h"
 
 namespace rangequad {
@@ -129,7 +131,129 @@ private:
     Vec3 centre_;
 };
 
+// dist(p, K) - r for the convex hull K of a few points: inside K the deepest facet plane (exact inside a convex
+// set), outside the nearest of K's boundary triangles (or segment, or point, when K is flat or thinner).
+class RoundedHull final : public SdfNode {
+public:
+    RoundedHull(std::vector<Vec3> points, std::vector<std::array<Vec3, 3>> triangles, std::vector<int> plane_of_triangle,
+                std::vector<Vec3> normals, std::vector<double> offsets, double radius)
+        : points_(std::move(points)), triangles_(std::move(triangles)), plane_of_triangle_(std::move(plane_of_triangle)),
+          normals_(std::move(normals)), offsets_(std::move(offsets)), r_(radius) {
+        for (const auto& q : points_) box_.extend(q);
+        box_.min().array() -= r_;
+        box_.max().array() += r_;
+        cull_ = box_;
+        const double grow = 0.05 * box_.diagonal().norm();
+        cull_.min().array() -= grow;
+        cull_.max().array() += grow;
+    }
+    double evaluate(const Vec3& p, Vec3* g) const override {
+        if (!g && !cull_.contains(p)) return box_distance(box_, p);
+        // Plane values, on the stack for the few facets of corner spheres.
+        constexpr size_t kStack = 64;
+        double stack_values[kStack];
+        std::vector<double> heap_values;
+        double* values = stack_values;
+        if (normals_.size() > kStack) heap_values.resize(normals_.size()), values = heap_values.data();
+        if (!normals_.empty()) {  // a solid K: inside it the deepest plane is the distance
+            double best = -std::numeric_limits<double>::infinity();
+            size_t arg = 0;
+            for (size_t i = 0; i < normals_.size(); ++i) {
+                const double v = values[i] = normals_[i].dot(p) - offsets_[i];
+                if (v > best) best = v, arg = i;
+            }
+            if (best <= 0) {
+                if (g) *g = normals_[arg];
+                return best - r_;
+            }
+        }
+        Vec3 nearest = points_.front();
+        double d2 = (p - nearest).squaredNorm();
+        auto consider = [&](const Vec3& q) {
+            const double e = (p - q).squaredNorm();
+            if (e < d2) d2 = e, nearest = q;
+        };
+        if (!triangles_.empty()) {
+            // Outside a solid K the nearest point lies on a facet that faces p.
+            for (size_t i = 0; i < triangles_.size(); ++i) {
+                const int plane = plane_of_triangle_[i];
+                if (plane >= 0 && values[plane] < 0) continue;
+                const auto& t = triangles_[i];
+                consider(closest_point_on_triangle(p, t[0], t[1], t[2]));
+            }
+        } else if (points_.size() == 2) {  // collinear centres: the segment between the extremes
+            const Vec3 a = points_[0], d = points_[1] - points_[0];
+            consider(a + std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) * d);
+        }
+        const double d = std::sqrt(d2);
+        if (g) *g = d > 0 ? Vec3((p - nearest) / d) : (normals_.empty() ? Vec3::UnitZ() : normals_.front());
+        return d - r_;
+    }
+    Box3 bounds() const override { return box_; }
+    bool exact() const override { return true; }
+    int primitive_count() const override { return 1; }
+
+private:
+    std::vector<Vec3> points_;
+    std::vector<std::array<Vec3, 3>> triangles_;
+    std::vector<int> plane_of_triangle_;  // its facet plane (-1 when K is flat)
+    std::vector<Vec3> normals_;  // outward facet planes of a solid K (none when K is flat)
+    std::vector<double> offsets_;
+    double r_;
+    Box3 box_, cull_;
+};
+
 }  // namespace
+
+SdfNodePtr make_rounded_hull(std::vector<Vec3> centres, double radius) {
+    if (centres.empty()) throw InputError("make_rounded_hull: no centres");
+    if (centres.size() > 64) throw InputError("make_rounded_hull: " + std::to_string(centres.size()) + " centres (at most 64)");
+    if (!(radius >= 0) || !std::isfinite(radius)) throw InputError("make_rounded_hull: radius " + std::to_string(radius));
+    Box3 span;
+    for (const auto& c : centres) span.extend(c);
+    const double eps = 1e-9 * std::max(1.0, span.diagonal().norm());
+    std::vector<Vec3> pts;  // without repeats
+    for (const auto& c : centres)
+        if (std::none_of(pts.begin(), pts.end(), [&](const Vec3& q) { return (q - c).norm() <= eps; })) pts.push_back(c);
+    std::vector<std::array<Vec3, 3>> triangles;
+    std::vector<int> plane_of_triangle;
+    std::vector<Vec3> normals;
+    std::vector<double> offsets;
+    const size_t n = pts.size();
+    for (size_t i = 0; i < n; ++i)
+        for (size_t j = i + 1; j < n; ++j)
+            for (size_t k = j + 1; k < n; ++k) {
+                Vec3 nrm = (pts[j] - pts[i]).cross(pts[k] - pts[i]);
+                if (nrm.norm() <= 1e-12 * std::max(1.0, span.diagonal().squaredNorm())) continue;  // collinear triple
+                nrm.normalize();
+                const double d = nrm.dot(pts[i]);
+                bool below = true, above = true;
+                for (const auto& v : pts) {
+                    const double e = nrm.dot(v) - d;
+                    below = below && e <= eps;
+                    above = above && e >= -eps;
+                }
+                if (!below && !above) continue;  // not on the hull's boundary
+                // Triangles of a hull face (coplanar centres give overlapping ones: the minimum is unchanged).
+                triangles.push_back({pts[i], pts[j], pts[k]});
+                if (below && above) {  // every centre on this plane: K is flat, no facet plane
+                    plane_of_triangle.push_back(-1);
+                    continue;
+                }
+                plane_of_triangle.push_back(int(normals.size()));
+                normals.push_back(below ? nrm : Vec3(-nrm));
+                offsets.push_back(below ? d : -d);
+            }
+    if (triangles.empty() && n > 2) {  // collinear: keep the two extreme centres
+        size_t a = 0, b = 0;
+        for (size_t i = 0; i < n; ++i)
+            for (size_t j = 0; j < n; ++j)
+                if ((pts[i] - pts[j]).squaredNorm() > (pts[a] - pts[b]).squaredNorm()) a = i, b = j;
+        pts = {pts[a], pts[b]};
+    }
+    return std::make_shared<RoundedHull>(std::move(pts), std::move(triangles), std::move(plane_of_triangle), std::move(normals), std::move(offsets), radius);
+}
+
 
 ConvexSupport convex_sphere(double r) {
     ConvexSupport s;

@@ -14,7 +14,9 @@
 //
 // Accuracy of the distance bounds (all 1-Lipschitz with the right sign, so CsgSource finds every crossing):
 //   - primitives, 2D shapes, plain extrusions, polyhedra: exact signed distance (up to CSG/transform bounds);
-//   - hull() and minkowski() of convex primitives: the polytope cut by supporting planes in 2000 directions
+//   - hull() of spheres of one radius (through groups and similarity transforms; the rounded box idiom): the
+//     exact signed distance, the centres' convex hull offset by the radius (make_rounded_hull);
+//   - other hull() and minkowski() of convex primitives: the polytope cut by supporting planes in 2000 directions
 //     (Fibonacci lattice) plus the boxes' face normals, arcs between them and normals of planes through triples of
 //     sphere / disk centres: exact for hulls of boxes (measured: hull of 8 spheres vs the rounded box 6e-5 of the
 //     diagonal), and for curved

@@ -42,6 +42,14 @@ struct ConvexSolidOptions {
 // safe march step, though not continuous with the inner value). make_polyhedron culls the same way.
 SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOptions& options = {});
 
+// The hull of equal spheres (radius r >= 0 about `centres`): the points within r of the convex hull K of the
+// centres, with the exact signed distance dist(p, K) - r (inside K: the deepest facet plane's value - r)
+// within its box grown by 5%, the box distance (a lower bound) beyond, as make_convex_solid.
+// Flat and collinear sets of centres (rounded slabs, capsules) included. K is found by brute force over
+// triples of centres: meant for the few corner spheres of a rounded box (throws InputError above 64 centres,
+// for none, or for a negative or non-finite radius).
+SdfNodePtr make_rounded_hull(std::vector<Vec3> centres, double radius);
+
 // A closed triangle mesh as an exact solid: the distance to the nearest triangle, negative where the
 // generalized winding number has magnitude > 1/2 (either orientation). O(triangles) per evaluation: meant for
 // the small polyhedra written by hand. Throws InputError for no triangles or bad indices.
