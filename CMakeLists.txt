@@ -90,6 +90,7 @@ if(RANGEQUAD_BUILD_TESTS)
   target_compile_definitions(rangequad_tests PRIVATE
     RQ_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
     RQ_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes-data"
+    RQ_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     RQ_CLI_PATH="$<TARGET_FILE:rangequad>")
   add_dependencies(rangequad_tests rangequad)
   gtest_discover_tests(rangequad_tests DISCOVERY_TIMEOUT 60)

@@ -148,6 +148,10 @@ TEST(OpenScadParser, UnsupportedConstructsNameConstructAndLine) {
     EXPECT_EQ(error_of("multmatrix([[1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]) { cube(1); }"),
               "m.csg: line 1: multmatrix(): m must be a 4x4 (or 3x4) matrix: row 0 has 3 entries");
     EXPECT_EQ(error_of("group();"), "m.csg: the model is empty (no 3D solid)");
+    // A polygon OpenSCAD computed nothing for is empty, as in OpenSCAD's render (example023 without its fonts).
+    EXPECT_EQ(error_of("linear_extrude(height = 1) { polygon(points = undef, paths = undef); }"),
+              "m.csg: the model is empty (no 3D solid)");
+    EXPECT_NO_THROW(parse_openscad_csg("cube(1); linear_extrude(height = 1) { polygon(points = undef); }", "m.csg"));
 }
 
 TEST(OpenScadParser, FragmentCountsFollowOpenScadsRule) {

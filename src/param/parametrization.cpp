@@ -206,7 +206,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
           << " each) of the range images: use a quad size of at least " << options.min_pixels_per_quad * footprint;
         if (options.quad_size <= 0.0) s << " (at most " << std::floor(area / std::pow(options.min_pixels_per_quad * footprint, 2)) << " quads)";
         s << ", or raise the resolution by a factor of " << std::ceil(10.0 * options.min_pixels_per_quad * footprint / H) / 10.0;
-        throw InputError(s.str());
+        throw ResolutionError(s.str());
     }
     out.quad_size = H;
 

@@ -5,13 +5,13 @@
 #include <tbb/parallel_for.h>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/poly_mesh_topology.h"
+#include "rangequad/core/poly_mesh_triangulation.h"
+#include "rangequad/scene/mesh_source.h"
 
 namespace rangequad {
 
-SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource& surface) {
-    if (!surface.has_distance())
-        throw InputError("mesh_to_surface_distance: the surface (" + surface.description() + ") has no distance");
-    // The points: vertices, then per face its edge midpoints and its centroid, in a fixed order.
+std::vector<Vec3> distance_sample_points(const PolyMesh& mesh) {
     std::vector<Vec3> points(mesh.positions.begin(), mesh.positions.end());
     for (size_t f = 0; f < mesh.face_count(); ++f) {
         const uint32_t n = mesh.face_size(f);
@@ -26,6 +26,13 @@ SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource
         }
         points.push_back(centroid / double(n));
     }
+    return points;
+}
+
+SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource& surface) {
+    if (!surface.has_distance())
+        throw InputError("mesh_to_surface_distance: the surface (" + surface.description() + ") has no distance");
+    const std::vector<Vec3> points = distance_sample_points(mesh);
     std::vector<double> d(points.size());
     tbb::parallel_for(size_t(0), points.size(), [&](size_t i) { d[i] = (points[i] - surface.closest_point(points[i])).norm(); });
     SurfaceDistance out;
@@ -37,6 +44,24 @@ SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource
     }
     out.mean = d.empty() ? 0.0 : sum / double(d.size());
     return out;
+}
+
+std::unique_ptr<SceneSource> make_faces_source(const PolyMesh& mesh) {
+    validate_poly_mesh(mesh, "make_faces_source");
+    const PolyMesh triangles = triangulate_faces(mesh);
+    TriangleMesh t;
+    t.vertices = triangles.positions;
+    t.triangles.reserve(triangles.face_count());
+    for (size_t f = 0; f < triangles.face_count(); ++f) {
+        const uint32_t* c = triangles.face(f);
+        t.triangles.push_back({c[0], c[1], c[2]});
+    }
+    if (t.triangles.empty()) throw InputError("make_faces_source: the mesh has no faces");
+    return make_mesh_source(std::move(t), {}, "faces");
+}
+
+SurfaceDistance mesh_to_mesh_distance(const PolyMesh& from, const PolyMesh& to) {
+    return mesh_to_surface_distance(from, *make_faces_source(to));
 }
 
 }  // namespace rangequad

@@ -53,6 +53,11 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
         } catch (const SolverError& e) {
             if (method == MeshMethod::Parametrization) throw;
             out.fallback_reason = std::string("the parametrization failed (") + e.what() + ")";
+        } catch (const ResolutionError& e) {
+            // A quad count finer than the pixels (a large scene of small parts at the clamped automatic
+            // resolution): voxels of that size still resolve it. An explicit quad size stays refused.
+            if (method == MeshMethod::Parametrization || options.param.quad_size > 0.0) throw;
+            out.fallback_reason = std::string("the parametrization cannot resolve these quads (") + e.what() + ")";
         }
     }
     if (!(out.quad_size > 0.0)) {

@@ -575,6 +575,9 @@ private:
     }
     std::vector<std::vector<Vec2>> polygon_rings(const ScadStatement& st) const {
         const ScadValue* v = arg(st, "points", 0);
+        // OpenSCAD exports `points = undef` where the .scad computed nothing (a missing library's table, as in
+        // its example023) and renders such a polygon as empty: so does this reader.
+        if (v && v->kind == Kind::Undef) return {};
         if (!v || v->kind != Kind::Vector) fail(st, "points must be a vector of [x, y]");
         std::vector<Vec2> pts;
         for (const auto& p : v->items) {
@@ -631,7 +634,10 @@ private:
                 std::vector<Vec2> pts = square_points(st);
                 return pts.empty() ? nullptr : make_polygon_2d({std::move(pts)});
             }
-            if (n == "polygon") return make_polygon_2d(polygon_rings(st));
+            if (n == "polygon") {
+                std::vector<std::vector<Vec2>> rings = polygon_rings(st);
+                return rings.empty() ? nullptr : make_polygon_2d(std::move(rings));
+            }
             if (n == "offset") {
                 const double delta = number(st, "delta", -1, 0.0);
                 const ScadValue* r = arg(st, "r", 0);

@@ -18,6 +18,14 @@ public:
     using Error::Error;
 };
 
+// The quads asked for are finer than the range images resolve (the parametrization refuses quads below a few
+// pixel spacings). Still an input error (exit 2) where the parametrization is asked for by name; the voxel
+// quads of `mesh --method auto` do not depend on the pixels and take over instead.
+class ResolutionError : public InputError {
+public:
+    using InputError::InputError;
+};
+
 // A file cannot be opened, read or written (missing, truncated, no permission).
 class IoError : public Error {
 public:

@@ -1,6 +1,8 @@
 #pragma once
 // How far a mesh lies from the true surface: the regression runner's distance figure.
 #include <cstddef>
+#include <memory>
+#include <vector>
 
 #include "rangequad/core/geometry.h"
 #include "rangequad/core/poly_mesh.h"
@@ -21,5 +23,19 @@ struct SurfaceDistance {
 // bound checked against it stays safe. Parallel, deterministic (fixed summation order).
 // Throws InputError if !surface.has_distance().
 SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource& surface);
+
+// The points mesh_to_surface_distance measures, in its order: the vertices, then per face its edge midpoints
+// and its centroid.
+std::vector<Vec3> distance_sample_points(const PolyMesh& mesh);
+
+// The faces of `mesh`, triangulated, as a mesh source (mesh_source.h: exact closest points). Throws
+// InputError if the mesh is malformed or has no faces.
+std::unique_ptr<SceneSource> make_faces_source(const PolyMesh& mesh);
+
+// The same figure against another mesh's faces (triangulated, traced as a mesh source with exact closest
+// points): mesh_to_surface_distance(from, faces of `to`). Run it both ways for a two-sided (sampled
+// Hausdorff) distance: one way misses a part of `to` that `from` lacks. Throws InputError if `to` has no faces
+// or is malformed (make_faces_source).
+SurfaceDistance mesh_to_mesh_distance(const PolyMesh& from, const PolyMesh& to);
 
 }  // namespace rangequad

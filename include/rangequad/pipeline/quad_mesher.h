@@ -32,8 +32,9 @@ struct QuadMeshResult {
 
 // Voxel quads are sized to the parametrization's quad size (or, without one, to the options' quad size or
 // count over the range images' surface area): voxel = 1.22 x quad size gives about the same count.
-// Throws what the stages throw; in Auto mode a SolverError of the parametrization is caught and reported as
-// the fallback reason instead.
+// Throws what the stages throw; in Auto mode a SolverError of the parametrization, or a ResolutionError (the
+// quad count asks for quads finer than the range images resolve; not when a quad size is given), is caught
+// and reported as the fallback reason instead.
 QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options,
                           MeshMethod method = MeshMethod::Auto);
 
