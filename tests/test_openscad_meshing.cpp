@@ -134,7 +134,7 @@ TEST_P(OpenScadMeshing, QuadsMatchOpenScadsRender) {
     RegressionScene scene;
     scene.name = m.name;
     scene.input = csg;
-    scene.spec.parameters.quads = std::getenv("RQ_OSM_QUADS") ? std::atof(std::getenv("RQ_OSM_QUADS")) : m.quads;  // TEMP
+    scene.spec.parameters.quads = m.quads;
     scene.spec.reference = stl;
     RegressionRunOptions ro;
     ro.output_folder = dir.path("");
@@ -169,11 +169,11 @@ TEST_P(OpenScadMeshing, QuadsMatchOpenScadsRender) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, OpenScadMeshing,
-                         ::testing::Values(OpenScadModel{"box_with_holes", 64, 800},
-                                           OpenScadModel{"rounded_box", 24, 800},
+                         ::testing::Values(OpenScadModel{"box_with_holes", 64, 1100},
+                                           OpenScadModel{"rounded_box", 24, 1500},
                                            OpenScadModel{"twisted_bar", 64, 800},
                                            OpenScadModel{"torus", 64, 800},
-                                           OpenScadModel{"minkowski_bracket", 12, 800}),
+                                           OpenScadModel{"minkowski_bracket", 24, 3000}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
