@@ -5,7 +5,8 @@
 // Euler characteristic after welding), and lie within 0.5% of the STL's bounding-box diagonal both ways
 // (sampled: vertices, edge midpoints, face centres of each mesh against the other's faces). Voxel quads (what
 // `rangequad mesh` makes at these sizes) round sharp edges over about a quad: within kSharpZone quad sizes of
-// a sharp edge of the STL (facets meeting at over 60 degrees: the facets of a twisted extrusion fold by up to 35) the bound is the quad size instead.
+// a sharp edge of the STL (facets meeting at over 60 degrees; those of a twisted extrusion fold by up to 35)
+// the bound is one quad size instead. The quad counts are the smallest round ones that meet 0.5% elsewhere.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +16,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <future>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -30,11 +33,11 @@ namespace {
 
 bool openscad_available() { return std::system("command -v openscad >/dev/null 2>&1") == 0; }
 
-// Runs openscad quietly; the output path must be absolute (OpenSCAD 2021 writes a relative .csg path next to
-// the input, not in the working directory).
-void run_openscad(const std::string& args, const std::string& output, const std::string& input) {
-    const std::string cmd = "openscad -q " + args + " -o '" + output + "' '" + input + "' 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+// Runs openscad quietly and returns its exit status; the output path must be absolute (OpenSCAD 2021 writes a
+// relative .csg path next to the input, not in the working directory).
+int run_openscad(const std::string& args, const std::string& output, const std::string& input) {
+    const std::string cmd = "openscad -q " + args + " -o '" + output + "' '" + input + "' >/dev/null 2>&1";
+    return std::system(cmd.c_str());
 }
 
 struct OpenScadModel {
@@ -114,10 +117,25 @@ TEST_P(OpenScadMeshing, QuadsMatchOpenScadsRender) {
     const test::TestFolder dir("rq_openscad_mesh");
     const std::string scad = std::string(RQ_TEST_DATA_DIR) + "/openscad/" + m.name + ".scad";
     const std::string stl = dir.path(std::string(m.name) + ".stl"), csg = dir.path(std::string(m.name) + ".csg");
-    const auto start = std::chrono::steady_clock::now();
-    run_openscad("-D '$fn=" + std::to_string(m.fn) + "'", stl, scad);
-    run_openscad("", csg, scad);
-    const double seconds_openscad = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ASSERT_EQ(run_openscad("", csg, scad), 0) << "openscad -o " << csg << " " << scad;
+    // OpenSCAD's CGAL render runs (single-threaded) while the pipeline meshes the .csg.
+    const std::string stl_args = "-D '$fn=" + std::to_string(m.fn) + "'";
+    std::future<std::pair<int, double>> stl_export = std::async(std::launch::async, [&] {
+        const auto start = std::chrono::steady_clock::now();
+        const int status = run_openscad(stl_args, stl, scad);
+        return std::make_pair(status, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    });
+
+    RegressionScene scene;
+    scene.name = m.name;
+    scene.input = csg;
+    scene.spec.parameters.quads = m.quads;
+    RegressionRunOptions ro;
+    ro.output_folder = dir.path("");
+    const RegressionResult r = run_regression_scene(scene, ro);
+    const RegressionFigures& f = r.figures;
+    const auto [stl_status, seconds_openscad] = stl_export.get();
+    ASSERT_EQ(stl_status, 0) << "openscad " << stl_args << " -o " << stl << " " << scad;
 
     // OpenSCAD's render: welded STL corners, its topology as a triangle mesh.
     const PolyMesh reference = read_poly_mesh(stl);
@@ -130,16 +148,6 @@ TEST_P(OpenScadMeshing, QuadsMatchOpenScadsRender) {
     Box3 box;
     for (const Vec3& p : reference.positions) box.extend(p);
     const double diagonal = box.diagonal().norm();
-
-    RegressionScene scene;
-    scene.name = m.name;
-    scene.input = csg;
-    scene.spec.parameters.quads = m.quads;
-    scene.spec.reference = stl;
-    RegressionRunOptions ro;
-    ro.output_folder = dir.path("");
-    const RegressionResult r = run_regression_scene(scene, ro);
-    const RegressionFigures& f = r.figures;
     ASSERT_TRUE(f.ran) << f.error;
     EXPECT_TRUE(f.valid) << f.validity;
 
@@ -157,7 +165,7 @@ TEST_P(OpenScadMeshing, QuadsMatchOpenScadsRender) {
     const double elsewhere = std::max(to_stl.elsewhere, from_stl.elsewhere);
     const double near_sharp = std::max(to_stl.near_sharp, from_stl.near_sharp);
     const Vec3 worst = to_stl.elsewhere > from_stl.elsewhere ? to_stl.worst_elsewhere : from_stl.worst_elsewhere;
-    std::printf("%s: %zu quads by %s, quad size %.3g, in %.2f s (openscad %.2f s); genus", m.name, f.quads,
+    std::printf("%s: %zu quads by %s, quad size %.3g, in %.2f s (openscad's STL %.2f s, alongside); genus", m.name, f.quads,
                 f.method.c_str(), f.quad_size, f.seconds, seconds_openscad);
     for (int g : ref_genus) std::printf(" %d", g);
     std::printf("; %zu sharp STL edges; distance away from them %.3f%% of the diagonal %.4g (worst at %.4g %.4g "
