@@ -148,6 +148,10 @@ TEST(OpenScadParser, UnsupportedConstructsNameConstructAndLine) {
     EXPECT_EQ(error_of("multmatrix([[1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]) { cube(1); }"),
               "m.csg: line 1: multmatrix(): m must be a 4x4 (or 3x4) matrix: row 0 has 3 entries");
     EXPECT_EQ(error_of("group();"), "m.csg: the model is empty (no 3D solid)");
+    // A polygon OpenSCAD computed nothing for is empty, as in OpenSCAD's render (example023 without its fonts).
+    EXPECT_EQ(error_of("linear_extrude(height = 1) { polygon(points = undef, paths = undef); }"),
+              "m.csg: the model is empty (no 3D solid)");
+    EXPECT_NO_THROW(parse_openscad_csg("cube(1); linear_extrude(height = 1) { polygon(points = undef); }", "m.csg"));
 }
 
 TEST(OpenScadParser, FragmentCountsFollowOpenScadsRule) {
@@ -246,6 +250,32 @@ TEST(OpenScadGeometry, HullOfEightSpheresIsARoundedBox) {
     std::printf("hull of 8 spheres vs rounded box near the surface: worst %.3g (%.3g%% of the diagonal)\n", worst,
                 100 * worst / diag);
     EXPECT_LT(worst, 0.005 * diag);
+    // Equal spheres take the exact path (make_rounded_hull): the signed distance everywhere within the box
+    // grown by 5% (beyond it the box distance), not only near the surface, and no support-plane error.
+    double worst_anywhere = 0.0;
+    for (int i = 0; i < 2000; ++i) {
+        const Vec3 p(0.95 * u(rng), 0.7 * u(rng), 0.45 * u(rng));
+        worst_anywhere = std::max(worst_anywhere, std::abs(hull->evaluate(p) - truth->evaluate(p)));
+    }
+    EXPECT_LT(worst_anywhere, 1e-9);
+}
+
+// Flat and collinear sets of equal spheres: a rounded slab and a capsule, against their distances by hand.
+TEST(OpenScadGeometry, HullOfEqualSpheresInAPlaneOrOnALine) {
+    const SdfNodePtr slab = parse_openscad_csg(
+        "hull() { sphere(r = 1); multmatrix([[1,0,0,4],[0,1,0,0],[0,0,1,0],[0,0,0,1]]) { sphere(r = 1); }"
+        " multmatrix([[1,0,0,0],[0,1,0,3],[0,0,1,0],[0,0,0,1]]) { sphere(r = 1); }"
+        " multmatrix([[1,0,0,4],[0,1,0,3],[0,0,1,0],[0,0,0,1]]) { sphere(r = 1); } }", "m.csg");
+    EXPECT_NEAR(f(slab, 2, 1.5, 3), 2.0, 1e-12);                       // above the rectangle of centres
+    EXPECT_NEAR(f(slab, 2, 1.5, 0), -1.0, 1e-12);                      // on it: one radius deep
+    EXPECT_NEAR(f(slab, 5.2, 4.2, 0), std::sqrt(2 * 1.2 * 1.2) - 1.0, 1e-12);  // beyond a corner centre
+    EXPECT_NEAR(f(slab, 6, 1, 0), 1.0, 1e-12);                         // beside an edge
+    const SdfNodePtr capsule = parse_openscad_csg(
+        "hull() { sphere(r = 0.5); multmatrix([[1,0,0,0],[0,1,0,0],[0,0,1,2],[0,0,0,1]]) { sphere(r = 0.5); }"
+        " multmatrix([[1,0,0,0],[0,1,0,0],[0,0,1,1],[0,0,0,1]]) { sphere(r = 0.5); } }", "m.csg");
+    EXPECT_NEAR(f(capsule, 2, 0, 1), 1.5, 1e-12);
+    EXPECT_NEAR(f(capsule, 0, 0, 4), 1.5, 1e-12);
+    EXPECT_NEAR(f(capsule, 0, 0, 1), -0.5, 1e-12);
 }
 
 TEST(OpenScadGeometry, ExtrusionsMatchAnalyticSolids) {
@@ -335,6 +365,21 @@ TEST(OpenScadGeometry, MinkowskiWithSphereRoundsABox) {
         "{ cube(size = 2, center = true); } } sphere(r = 0.25); }", "m.csg");
     EXPECT_NEAR(f(nc, 0, 0, 1.5), 0.25, 1e-12);
     EXPECT_NEAR(f(nc, 1.5, 0, 0), 0.25, 1e-12);
+}
+
+// The offset of a difference's distance bound would plug the bore (the subtracted cylinder pokes out of the
+// plate by 1, less than the radius 1.5): refused, naming the minkowski and the difference with their lines.
+TEST(OpenScadGeometry, MinkowskiOfADifferenceIsRefusedNamingIt) {
+    const std::string msg = error_of(
+        "minkowski() {\n difference() {\n  cube(size = [10, 10, 4]);\n"
+        "  multmatrix([[1,0,0,5],[0,1,0,5],[0,0,1,-1],[0,0,0,1]]) { cylinder(h = 6, r1 = 3, r2 = 3); }\n }\n"
+        " sphere(r = 1.5);\n}");
+    EXPECT_EQ(msg.rfind("m.csg: line 1: minkowski() is not supported (", 0), 0u) << msg;
+    EXPECT_NE(msg.find("contains difference() at line 2"), std::string::npos) << msg;
+    // The same parts rounded first and drilled afterwards are read.
+    EXPECT_NO_THROW(parse_openscad_csg(
+        "difference() { minkowski() { cube(size = [10, 10, 4]); sphere(r = 1.5); }\n"
+        "multmatrix([[1,0,0,5],[0,1,0,5],[0,0,1,-3],[0,0,0,1]]) { cylinder(h = 10, r1 = 1.5, r2 = 1.5); } }", "m.csg"));
 }
 
 TEST(OpenScadGeometry, ScadWithoutOpenScadSaysWhatToDo) {

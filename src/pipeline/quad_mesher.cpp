@@ -61,6 +61,11 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
                 throw SolverError(std::string(e.what()) + "; an open surface has no voxel-quad fallback (voxel quads "
                                   "bound closed solids only)");
             out.fallback_reason = std::string("the parametrization failed (") + e.what() + ")";
+        } catch (const ResolutionError& e) {
+            // A quad count finer than the pixels (a large scene of small parts at the clamped automatic
+            // resolution): voxels of that size still resolve it. An explicit quad size stays refused.
+            if (method == MeshMethod::Parametrization || options.param.quad_size > 0.0 || open_surface) throw;
+            out.fallback_reason = std::string("the parametrization cannot resolve these quads (") + e.what() + ")";
         }
     }
     if (!(out.quad_size > 0.0)) {

@@ -178,6 +178,12 @@ private:
             if (n == "cylinder") return cylinder(st);
             if (n == "polyhedron") return polyhedron(st);
             if (n == "hull") {
+                // Equal spheres (the rounded box idiom): exact and cheap, the centres' hull offset by r.
+                std::vector<Vec3> centres;
+                double r = -1.0;
+                if (!o_.facets && equal_spheres(st.children, Mat4::Identity(), centres, r) && !centres.empty() &&
+                    centres.size() <= 64 && r > 0.0)
+                    return make_rounded_hull(std::move(centres), r);
                 std::optional<ConvexSupport> k = convex_list(st.children);
                 if (!k) return nullptr;
                 return make_convex_solid(*k);
@@ -399,7 +405,16 @@ private:
             if (parts.empty()) return nullptr;
             return make_convex_solid(convex_minkowski_sum(std::move(parts)));
         }
-        // Not all convex: the first child offset by the spheres that follow.
+        // Not all convex: the first child offset by the spheres that follow. The offset f - r is the sum only
+        // where f is the exact distance outside the solid. Below a difference() or intersection() f is a bound
+        // (max of the operands) that can be far too small: a bore whose cylinder pokes out of the plate by
+        // less than r is plugged, and creases bulge by up to (sqrt 3 - 1) r. Refuse rather than mesh that.
+        if (const ScadStatement* inexact = inexact_distance_below(*kids.front()))
+            unsupported(st, "minkowski() of a non-convex solid is supported only for unions of primitives and "
+                            "their transforms: child 1 contains " + inexact->name + "() at line " +
+                            std::to_string(inexact->line) + ", whose distance is only a bound, so the rounded "
+                            "offset would fill holes; round the parts first and apply the " + inexact->name +
+                            "() to the results");
         SdfNodePtr base = solid(*kids.front());
         if (!base) return nullptr;
         double r = 0.0;
@@ -412,6 +427,40 @@ private:
         }
         if (shift.norm() > 0) base = make_transform(base, translation(shift));
         return r > 0 ? std::make_shared<Offset3>(base, r) : base;
+    }
+    // Whether `list` (under the transform m) holds only spheres of one radius, through groups, hulls and
+    // multmatrix similarities; their centres and radius are appended / set (r < 0 on entry: not yet known).
+    bool equal_spheres(const std::vector<ScadStatement>& list, const Mat4& m, std::vector<Vec3>& centres, double& r) const {
+        for (const auto& c : list) {
+            if (skipped(c)) continue;
+            const std::string& n = c.name;
+            if (is_group(n) || n == "hull") {
+                if (!equal_spheres(c.children, m, centres, r)) return false;
+            } else if (n == "multmatrix") {
+                if (!equal_spheres(c.children, m * matrix(c), centres, r)) return false;
+            } else if (n == "sphere") {
+                const Mat3 a = m.topLeftCorner<3, 3>();
+                const double scale = std::cbrt(std::abs(a.determinant()));
+                if (!(scale > 0) || !(a.transpose() * a).isApprox(scale * scale * Mat3::Identity(), 1e-9)) return false;
+                const double radius = sphere_radius(c) * scale;
+                if (r < 0) r = radius;
+                if (!(radius > 0) || std::abs(radius - r) > 1e-9 * std::max(1.0, r)) return false;
+                centres.push_back(m.topRightCorner<3, 1>());
+            } else {
+                return false;
+            }
+        }
+        return true;
+    }
+    // The first statement below st (st included, modifiers respected) whose distance is only a bound
+    // outside the solid, where the offset of minkowski() needs the exact one: difference() and
+    // intersection() (the max of their operands). Null when there is none.
+    const ScadStatement* inexact_distance_below(const ScadStatement& st) const {
+        if (skipped(st)) return nullptr;
+        if (st.name == "difference" || st.name == "intersection") return &st;
+        for (const auto& c : st.children)
+            if (const ScadStatement* k = inexact_distance_below(c)) return k;
+        return nullptr;
     }
     // Whether st is certainly a convex solid (so its support function describes it, not its hull).
     bool is_convex(const ScadStatement& st) const {
@@ -526,6 +575,9 @@ private:
     }
     std::vector<std::vector<Vec2>> polygon_rings(const ScadStatement& st) const {
         const ScadValue* v = arg(st, "points", 0);
+        // OpenSCAD exports `points = undef` where the .scad computed nothing (a missing library's table, as in
+        // its example023) and renders such a polygon as empty: so does this reader.
+        if (v && v->kind == Kind::Undef) return {};
         if (!v || v->kind != Kind::Vector) fail(st, "points must be a vector of [x, y]");
         std::vector<Vec2> pts;
         for (const auto& p : v->items) {
@@ -582,7 +634,10 @@ private:
                 std::vector<Vec2> pts = square_points(st);
                 return pts.empty() ? nullptr : make_polygon_2d({std::move(pts)});
             }
-            if (n == "polygon") return make_polygon_2d(polygon_rings(st));
+            if (n == "polygon") {
+                std::vector<std::vector<Vec2>> rings = polygon_rings(st);
+                return rings.empty() ? nullptr : make_polygon_2d(std::move(rings));
+            }
             if (n == "offset") {
                 const double delta = number(st, "delta", -1, 0.0);
                 const ScadValue* r = arg(st, "r", 0);
