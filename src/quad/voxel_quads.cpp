@@ -82,6 +82,65 @@ struct Face {
     Vec3 crossing = Vec3::Zero();     // where the segment between the two voxel centres meets the surface
 };
 
+// One round of relaxation: every vertex moves relaxation_step of the way toward its target, along the
+// surface only (the component along the vertex normal is removed: smoothing must not shrink the solid).
+void relax_along_surface(const PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& neighbours, VoxelRelaxation kind,
+                         double step_fraction, double laplacian_weight, std::vector<Vec3>& next) {
+    const std::vector<Vec3>& p = mesh.positions;
+    const size_t nv = p.size(), nf = mesh.face_count();
+    std::vector<Vec3> normal(nv, Vec3::Zero());
+    // The square fitted to each quad, corner by corner (SquareFit only).
+    std::vector<std::array<Vec3, 4>> square(kind == VoxelRelaxation::SquareFit ? nf : 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, square.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t f = r.begin(); f != r.end(); ++f) {
+            const uint32_t* q = mesh.face(f);
+            Vec3 n = (p[q[2]] - p[q[0]]).cross(p[q[3]] - p[q[1]]);
+            const Vec3 c = 0.25 * (p[q[0]] + p[q[1]] + p[q[2]] + p[q[3]]);
+            const double len = n.norm();
+            if (!(len > 0.0)) {
+                for (int k = 0; k < 4; ++k) square[f][size_t(k)] = p[q[k]];
+                continue;
+            }
+            n /= len;
+            // Corner k of a counter-clockwise square is corner 0 turned by k quarter turns about n: the best
+            // fit's corner-0 offset is the mean of the offsets turned back by k quarter turns.
+            auto flat = [&](int k) {
+                const Vec3 z = p[q[k]] - c;
+                return Vec3(z - n * n.dot(z));
+            };
+            const Vec3 u = 0.25 * (flat(0) + flat(1).cross(n) - flat(2) + n.cross(flat(3)));
+            const Vec3 v = n.cross(u);
+            square[f] = {c + u, c + v, c - u, c - v};
+        }
+    });
+    std::vector<Vec3> fitted(square.empty() ? 0 : nv, Vec3::Zero());
+    std::vector<int> fits(fitted.size(), 0);
+    for (size_t f = 0; f < nf; ++f) {
+        const uint32_t* q = mesh.face(f);
+        const Vec3 n = (p[q[2]] - p[q[0]]).cross(p[q[3]] - p[q[1]]);
+        for (int c = 0; c < 4; ++c) {
+            normal[q[c]] += n;
+            if (!square.empty()) fitted[q[c]] += square[f][size_t(c)], ++fits[q[c]];
+        }
+    }
+    next.resize(nv);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            Vec3 target = Vec3::Zero();
+            for (uint32_t w : neighbours[v]) target += p[w];
+            target /= double(neighbours[v].size());
+            if (!square.empty() && fits[v] > 0) target = (1.0 - laplacian_weight) * fitted[v] / double(fits[v]) + laplacian_weight * target;
+            Vec3 step = step_fraction * (target - p[v]);
+            const double len = normal[v].norm();
+            if (len > 0.0) {
+                const Vec3 n = normal[v] / len;
+                step -= n * n.dot(step);
+            }
+            next[v] = p[v] + step;
+        }
+    });
+}
+
 }  // namespace
 
 PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface, const VoxelQuadOptions& options,
@@ -314,27 +373,8 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
             n.erase(std::unique(n.begin(), n.end()), n.end());
         }
         for (int round = 0; round < options.smoothing_rounds; ++round) {
-            std::vector<Vec3> normal(mesh.positions.size(), Vec3::Zero());
-            for (size_t f = 0; f < mesh.face_count(); ++f) {
-                const uint32_t* q = mesh.face(f);
-                const Vec3 n = (mesh.positions[q[2]] - mesh.positions[q[0]]).cross(mesh.positions[q[3]] - mesh.positions[q[1]]);
-                for (int c = 0; c < 4; ++c) normal[q[c]] += n;
-            }
-            std::vector<Vec3> next(mesh.positions.size());
-            tbb::parallel_for(tbb::blocked_range<size_t>(0, next.size()), [&](const tbb::blocked_range<size_t>& r) {
-                for (size_t v = r.begin(); v != r.end(); ++v) {
-                    Vec3 mean = Vec3::Zero();
-                    for (uint32_t w : neighbours[v]) mean += mesh.positions[w];
-                    mean /= double(neighbours[v].size());
-                    Vec3 step = 0.5 * (mean - mesh.positions[v]);
-                    const double len = normal[v].norm();
-                    if (len > 0.0) {
-                        const Vec3 n = normal[v] / len;
-                        step -= n * n.dot(step);  // along the surface only: smoothing must not shrink it
-                    }
-                    next[v] = mesh.positions[v] + step;
-                }
-            });
+            std::vector<Vec3> next;
+            relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, next);
             project(next);
             mesh.positions.swap(next);
         }

@@ -29,13 +29,27 @@
 
 namespace rangequad {
 
+enum class VoxelRelaxation {
+    Laplacian,  // the mean of the edge neighbours: even edge lengths, but corners stay as the staircase made them
+    // The mean over the vertex's quads of where the square fitted to each quad (least squares over rotation,
+    // scale and position in the quad's plane) puts it: squares the quads, blended with the neighbours' mean
+    // (VoxelQuadOptions::laplacian_weight), which keeps the sizes even.
+    SquareFit,
+};
+
 struct VoxelQuadOptions {
     // Grid spacing in scene units (> 0). The boundary of inside cubes has about 1.5 x area / voxel_size^2
     // faces (the staircase of a surface at a random angle), so voxel_size = 1.22 x the quad size gives about
     // the count of a parametrized mesh of that quad size.
     double voxel_size = 0.0;
     // Rounds of tangential smoothing (each followed by the move onto the surface); 0 = surface-nets positions.
-    int smoothing_rounds = 8;
+    int smoothing_rounds = 20;
+    // What each round moves a vertex toward (along the surface; see VoxelRelaxation).
+    VoxelRelaxation relaxation = VoxelRelaxation::SquareFit;
+    // Fraction of the way to that target each round moves (damping: 1 overshoots where targets disagree).
+    double relaxation_step = 0.5;
+    // SquareFit: the weight of the neighbours' mean in the target (0 = squares only).
+    double laplacian_weight = 1.0 / 3.0;
     // Move vertices onto the surface when the source has a distance.
     bool snap_to_surface = true;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.

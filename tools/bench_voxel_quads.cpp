@@ -1,0 +1,61 @@
+// Benchmark (not a test): the quality of voxel quads on one input at a given voxel size, without the
+// range-image rendering `rangequad mesh` does first (so only for sources with a distance). Prints one line:
+// validity, genus, corner angles, valence histogram, distance to the surface, time.
+// Usage: rangequad_bench_voxel_quads INPUT VOXEL_SIZE [rounds=N] [relax=laplacian|square] [fix=0|1]
+//        [features=0|1] [write=OUT.obj] [eval=MESH.obj]
+// eval= measures a mesh made elsewhere (such as by an older build) against INPUT instead of meshing.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "rangequad/io/poly_mesh_io.h"
+#include "rangequad/pipeline/mesh_distance.h"
+#include "rangequad/quad/mesh_check.h"
+#include "rangequad/quad/voxel_quads.h"
+#include "rangequad/scene/load_scene.h"
+
+using namespace rangequad;
+
+int main(int argc, char** argv) {
+    if (argc < 3) {
+        std::fprintf(stderr, "usage: %s INPUT VOXEL_SIZE [key=value ...]\n", argv[0]);
+        return 2;
+    }
+    const LoadedScene scene = load_scene(argv[1]);
+    VoxelQuadOptions o;
+    o.voxel_size = std::atof(argv[2]);
+    std::string write_path, eval_path;
+    for (int a = 3; a < argc; ++a) {
+        const std::string arg = argv[a];
+        const size_t eq = arg.find('=');
+        const std::string key = arg.substr(0, eq), value = eq == std::string::npos ? "" : arg.substr(eq + 1);
+        if (key == "rounds") o.smoothing_rounds = std::atoi(value.c_str());
+        else if (key == "relax") o.relaxation = value == "square" ? VoxelRelaxation::SquareFit : VoxelRelaxation::Laplacian;
+        else if (key == "step") o.relaxation_step = std::atof(value.c_str());
+        else if (key == "lap") o.laplacian_weight = std::atof(value.c_str());
+        else if (key == "write") write_path = value;
+        else if (key == "eval") eval_path = value;
+        else {
+            std::fprintf(stderr, "unknown option %s\n", arg.c_str());
+            return 2;
+        }
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    VoxelQuadStats st;
+    const PolyMesh mesh = eval_path.empty() ? voxel_quad_mesh(RangeImageSet{}, scene.source.get(), o, &st) : read_poly_mesh(eval_path);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!write_path.empty()) write_poly_mesh(mesh, write_path);
+    const MeshReport r = check_mesh(mesh);
+    const SurfaceDistance d = mesh_to_surface_distance(mesh, *scene.source);
+    double vertex_max = 0.0;
+    for (const Vec3& p : mesh.positions) vertex_max = std::max(vertex_max, (p - scene.source->closest_point(p)).norm());
+    std::string genus, valence;
+    for (const auto& c : r.components) genus += (genus.empty() ? "" : "+") + std::to_string(c.genus);
+    for (const auto& [v, n] : r.valence_histogram) valence += " " + std::to_string(v) + ":" + std::to_string(n);
+    std::printf("%-16s %s faces %zu genus %s good %.1f%% angle min %.1f max %.1f | val%s | dist max %.3f mean %.4f vtx %.3f (voxels) | %.2f s unsnapped %zu\n",
+                scene.name.c_str(), r.validity.valid ? "valid" : validity_summary(r).c_str(), r.faces, genus.c_str(),
+                100.0 * r.good_corner_fraction, r.quad_corner_angles_deg.min, r.quad_corner_angles_deg.max, valence.c_str(),
+                d.max / o.voxel_size, d.mean / o.voxel_size, vertex_max / o.voxel_size, seconds, st.unsnapped_vertices);
+    return 0;
+}
