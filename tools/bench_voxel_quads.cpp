@@ -34,6 +34,10 @@ int main(int argc, char** argv) {
         else if (key == "relax") o.relaxation = value == "square" ? VoxelRelaxation::SquareFit : VoxelRelaxation::Laplacian;
         else if (key == "step") o.relaxation_step = std::atof(value.c_str());
         else if (key == "lap") o.laplacian_weight = std::atof(value.c_str());
+        else if (key == "fix") o.fix_connectivity = value != "0";
+        else if (key == "collapse") o.valence.diagonal_collapses = value != "0";
+        else if (key == "rotate") o.valence.edge_rotations = value != "0";
+        else if (key == "turn") o.valence.max_normal_turn_deg = std::atof(value.c_str());
         else if (key == "write") write_path = value;
         else if (key == "eval") eval_path = value;
         else {
@@ -53,9 +57,10 @@ int main(int argc, char** argv) {
     std::string genus, valence;
     for (const auto& c : r.components) genus += (genus.empty() ? "" : "+") + std::to_string(c.genus);
     for (const auto& [v, n] : r.valence_histogram) valence += " " + std::to_string(v) + ":" + std::to_string(n);
-    std::printf("%-16s %s faces %zu genus %s good %.1f%% angle min %.1f max %.1f | val%s | dist max %.3f mean %.4f vtx %.3f (voxels) | %.2f s unsnapped %zu\n",
+    std::printf("%-16s %s faces %zu genus %s good %.1f%% angle min %.1f max %.1f | val%s | dist max %.3f mean %.4f vtx %.3f (voxels) | %.2f s unsnapped %zu collapses %zu rotations %zu%s\n",
                 scene.name.c_str(), r.validity.valid ? "valid" : validity_summary(r).c_str(), r.faces, genus.c_str(),
                 100.0 * r.good_corner_fraction, r.quad_corner_angles_deg.min, r.quad_corner_angles_deg.max, valence.c_str(),
-                d.max / o.voxel_size, d.mean / o.voxel_size, vertex_max / o.voxel_size, seconds, st.unsnapped_vertices);
+                d.max / o.voxel_size, d.mean / o.voxel_size, vertex_max / o.voxel_size, seconds, st.unsnapped_vertices,
+                st.diagonal_collapses, st.edge_rotations, st.connectivity_fix_undone ? " UNDONE" : "");
     return 0;
 }

@@ -15,6 +15,7 @@
 
 #include "rangequad/core/error.h"
 #include "rangequad/core/union_find.h"
+#include "rangequad/quad/quad_valence_fix.h"
 #include "rangequad/quad/self_intersections.h"
 
 namespace rangequad {
@@ -139,6 +140,72 @@ void relax_along_surface(const PolyMesh& mesh, const std::vector<std::vector<uin
             next[v] = p[v] + step;
         }
     });
+}
+
+// Every vertex onto the surface (where the source has a closest point); nothing without a surface.
+void project_onto(const SceneSource* surface, std::vector<Vec3>& p) {
+    if (!surface) return;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            const Vec3 q = surface->closest_point(p[v]);
+            if (q.allFinite()) p[v] = q;
+        }
+    });
+}
+
+// Relaxation rounds, each followed by the move onto the surface; then where the moves made faces cross
+// (closest points of neighbours collapsing onto a sharp edge, thin walls), the vertices of the faces involved
+// go back to their surface-nets places `nets`. False if faces still cross after that (never for the
+// staircase connectivity, whose surface-nets places lie in their own cells; true when untangling is off).
+bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const SceneSource* surface, const VoxelQuadOptions& options,
+                         size_t& unsnapped) {
+    if (options.smoothing_rounds > 0) {
+        std::vector<std::vector<uint32_t>> neighbours(mesh.positions.size());
+        for (size_t f = 0; f < mesh.face_count(); ++f)
+            for (int c = 0; c < 4; ++c) {
+                const uint32_t a = mesh.face(f)[c], b = mesh.face(f)[(c + 1) % 4];
+                neighbours[a].push_back(b);
+                neighbours[b].push_back(a);
+            }
+        for (auto& n : neighbours) {
+            std::sort(n.begin(), n.end());
+            n.erase(std::unique(n.begin(), n.end()), n.end());
+        }
+        for (int round = 0; round < options.smoothing_rounds; ++round) {
+            std::vector<Vec3> next;
+            relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, next);
+            project_onto(surface, next);
+            mesh.positions.swap(next);
+        }
+    }
+    unsnapped = 0;
+    if (!options.untangle) return true;
+    std::vector<uint8_t> reverted(mesh.positions.size(), 0);
+    bool clean = false;
+    for (int round = 0; round < 10 && !clean; ++round) {
+        const auto pairs = find_self_intersections(mesh);
+        clean = pairs.empty();
+        if (clean) break;
+        for (const auto& [f, g] : pairs)
+            for (uint32_t face : {f, g})
+                for (int c = 0; c < 4; ++c) {
+                    const uint32_t v = mesh.face(face)[c];
+                    if (round > 0 || !reverted[v]) mesh.positions[v] = nets[v];
+                    reverted[v] = 1;
+                }
+        if (round > 0) {
+            // Their neighbours too: the crossing partner may be a face none of whose corners moved.
+            for (size_t f = 0; f < mesh.face_count(); ++f) {
+                bool touches = false;
+                for (int c = 0; c < 4; ++c) touches |= reverted[mesh.face(f)[c]] != 0;
+                if (touches)
+                    for (int c = 0; c < 4; ++c) mesh.positions[mesh.face(f)[c]] = nets[mesh.face(f)[c]];
+            }
+        }
+    }
+    if (!clean) clean = find_self_intersections(mesh).empty();
+    for (uint8_t r : reverted) unsnapped += r;
+    return clean;
 }
 
 }  // namespace
@@ -348,64 +415,32 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     for (size_t v = 0; v < mesh.positions.size(); ++v) mesh.positions[v] /= weight[v];
     const std::vector<Vec3> nets = mesh.positions;  // surface nets: each vertex inside its dual cell
 
-    // 5. Smoothing along the surface, then onto it.
+    // 5. Onto the surface; fewer irregular vertices (on a copy: the staircase connectivity is the one whose
+    // surface-nets places are known not to cross); smoothing along the surface, each round followed by the
+    // move onto it; untangling. If the changed connectivity leaves faces crossing, the staircase one is used.
     const bool snap = options.snap_to_surface && from_distance;
-    auto project = [&](std::vector<Vec3>& p) {
-        if (!snap) return;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t v = r.begin(); v != r.end(); ++v) {
-                const Vec3 q = surface->closest_point(p[v]);
-                if (q.allFinite()) p[v] = q;
-            }
-        });
-    };
-    project(mesh.positions);
-    if (options.smoothing_rounds > 0) {
-        std::vector<std::vector<uint32_t>> neighbours(mesh.positions.size());
-        for (size_t f = 0; f < mesh.face_count(); ++f)
-            for (int c = 0; c < 4; ++c) {
-                const uint32_t a = mesh.face(f)[c], b = mesh.face(f)[(c + 1) % 4];
-                neighbours[a].push_back(b);
-                neighbours[b].push_back(a);
-            }
-        for (auto& n : neighbours) {
-            std::sort(n.begin(), n.end());
-            n.erase(std::unique(n.begin(), n.end()), n.end());
-        }
-        for (int round = 0; round < options.smoothing_rounds; ++round) {
-            std::vector<Vec3> next;
-            relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, next);
-            project(next);
-            mesh.positions.swap(next);
+    project_onto(snap ? surface : nullptr, mesh.positions);
+    if (options.fix_connectivity) {
+        std::vector<uint32_t> vertex_of;
+        QuadValenceStats vs;
+        PolyMesh fixed = improve_quad_valences(mesh, options.valence, &vertex_of, &vs);
+        std::vector<Vec3> fixed_nets(fixed.vertex_count(), Vec3::Zero());
+        std::vector<int> merged(fixed.vertex_count(), 0);
+        for (size_t v = 0; v < vertex_of.size(); ++v) fixed_nets[vertex_of[v]] += nets[v], ++merged[vertex_of[v]];
+        for (size_t v = 0; v < fixed_nets.size(); ++v) fixed_nets[v] /= double(merged[v]);
+        project_onto(snap ? surface : nullptr, fixed.positions);
+        size_t unsnapped = 0;
+        if (place_along_surface(fixed, fixed_nets, snap ? surface : nullptr, options, unsnapped)) {
+            st.diagonal_collapses = vs.diagonal_collapses;
+            st.edge_rotations = vs.edge_rotations;
+            st.unsnapped_vertices = unsnapped;
+            mesh = std::move(fixed);
+        } else {
+            st.connectivity_fix_undone = true;
         }
     }
-    // 6. Where the moves made faces cross (closest points of neighbours collapse onto a sharp edge, thin
-    // walls), the vertices of the faces involved go back to their surface-nets places, which lie in their
-    // own cells and do not cross.
-    if (options.untangle) {
-        std::vector<uint8_t> reverted(mesh.positions.size(), 0);
-        for (int round = 0; round < 10; ++round) {
-            const auto pairs = find_self_intersections(mesh);
-            if (pairs.empty()) break;
-            for (const auto& [f, g] : pairs)
-                for (uint32_t face : {f, g})
-                    for (int c = 0; c < 4; ++c) {
-                        const uint32_t v = mesh.face(face)[c];
-                        if (round > 0 || !reverted[v]) mesh.positions[v] = nets[v];
-                        reverted[v] = 1;
-                    }
-            if (round > 0) {
-                // Their neighbours too: the crossing partner may be a face none of whose corners moved.
-                for (size_t f = 0; f < mesh.face_count(); ++f) {
-                    bool touches = false;
-                    for (int c = 0; c < 4; ++c) touches |= reverted[mesh.face(f)[c]] != 0;
-                    if (touches)
-                        for (int c = 0; c < 4; ++c) mesh.positions[mesh.face(f)[c]] = nets[mesh.face(f)[c]];
-                }
-            }
-        }
-        for (uint8_t r : reverted) st.unsnapped_vertices += r;
-    }
+    if (!options.fix_connectivity || st.connectivity_fix_undone)
+        place_along_surface(mesh, nets, snap ? surface : nullptr, options, st.unsnapped_vertices);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = st;
     return mesh;

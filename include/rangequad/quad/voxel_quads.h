@@ -25,6 +25,7 @@
 
 #include "rangequad/core/poly_mesh.h"
 #include "rangequad/core/range_image.h"
+#include "rangequad/quad/quad_valence_fix.h"
 #include "rangequad/scene/scene_source.h"
 
 namespace rangequad {
@@ -52,6 +53,10 @@ struct VoxelQuadOptions {
     double laplacian_weight = 1.0 / 3.0;
     // Move vertices onto the surface when the source has a distance.
     bool snap_to_surface = true;
+    // Fewer irregular vertices before the smoothing: diagonal collapses and edge rotations (quad_valence_fix.h)
+    // on the staircase connectivity. Undone (the staircase kept) if faces still cross after untangling.
+    bool fix_connectivity = true;
+    QuadValenceOptions valence;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
     bool untangle = true;
     // Inside parts (face-connected) of fewer voxels than this are dropped as specks below the resolution,
@@ -69,6 +74,8 @@ struct VoxelQuadStats {
     size_t dropped_parts = 0, dropped_voxels = 0;  // specks below min_part_voxels
     size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
+    size_t diagonal_collapses = 0, edge_rotations = 0;  // connectivity fixes kept
+    bool connectivity_fix_undone = false;  // the fixes left faces crossing: the staircase connectivity kept
     size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
     bool inside_from_distance = false;  // else from the range images' hit parity
     double seconds = 0.0;

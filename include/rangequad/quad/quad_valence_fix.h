@@ -1,0 +1,46 @@
+#pragma once
+// Fewer irregular vertices in a closed, manifold, pure-quad mesh by local changes of its connectivity
+// (the operations of quad-mesh simplification, Tarini et al. 2010 / Bozzo et al. 2010), applied greedily
+// while they lower sum over the touched vertices of (valence - 4)^2:
+// - diagonal collapse: quad (a, b, c, d) goes, a and c become one vertex (valence v_a + v_c - 2), b and d
+//   lose one edge each. It removes the pairs of valence-3 corners (and 3-5 pairs) the staircase of voxel
+//   faces leaves on curved surfaces.
+// - edge rotation: the edge two quads share turns to the next diagonal of their hexagon; its ends lose an
+//   edge, the two corners it now joins gain one (two valence-5 ends next to two valence-3 corners: four
+//   regular vertices).
+// An operation is done only where the result stays a closed 2-manifold with every valence at least 3 (no new
+// edge that already exists, no two vertices merged that share a neighbour beyond the quad's other corners or
+// another face), and where the quads it makes are convex and facing the old ones at the current positions,
+// so the relaxation that follows starts unfolded. Genus and orientation are kept (each operation keeps the
+// Euler characteristic). Serial and deterministic (fixed order: gain, then index).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "rangequad/core/poly_mesh.h"
+
+namespace rangequad {
+
+struct QuadValenceOptions {
+    bool diagonal_collapses = true;
+    bool edge_rotations = true;
+    // Sweeps over all candidates (each applies every improving operation still possible, best first).
+    int max_passes = 20;
+    // A quad made by an operation must have every corner turning the same way as the quad's normal, and that
+    // normal within this angle of the normal of the faces it replaces (degrees).
+    double max_normal_turn_deg = 60.0;
+};
+
+struct QuadValenceStats {
+    size_t diagonal_collapses = 0, edge_rotations = 0;
+    size_t irregular_before = 0, irregular_after = 0;  // vertices of valence != 4
+    int passes = 0;
+};
+
+// Returns the improved mesh; merged vertices sit at the mean of the vertices merged. `vertex_of` (if not
+// null) receives, for every vertex of `mesh`, its vertex in the result. Throws InputError when `mesh` is not
+// pure quad or not closed and 2-manifold (an edge without exactly two opposite uses).
+PolyMesh improve_quad_valences(const PolyMesh& mesh, const QuadValenceOptions& options = {},
+                               std::vector<uint32_t>* vertex_of = nullptr, QuadValenceStats* stats = nullptr);
+
+}  // namespace rangequad
