@@ -4,7 +4,9 @@
 // Usage: rangequad_bench_voxel_quads INPUT VOXEL_SIZE [rounds=N] [relax=laplacian|square] [fix=0|1]
 //        [features=0|1] [write=OUT.obj] [eval=MESH.obj]
 // eval= measures a mesh made elsewhere (such as by an older build) against INPUT instead of meshing.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -38,6 +40,8 @@ int main(int argc, char** argv) {
         else if (key == "collapse") o.valence.diagonal_collapses = value != "0";
         else if (key == "rotate") o.valence.edge_rotations = value != "0";
         else if (key == "turn") o.valence.max_normal_turn_deg = std::atof(value.c_str());
+        else if (key == "features") o.keep_features = value != "0";
+        else if (key == "fangle") o.feature_angle_deg = std::atof(value.c_str());
         else if (key == "write") write_path = value;
         else if (key == "eval") eval_path = value;
         else {
@@ -57,10 +61,29 @@ int main(int argc, char** argv) {
     std::string genus, valence;
     for (const auto& c : r.components) genus += (genus.empty() ? "" : "+") + std::to_string(c.genus);
     for (const auto& [v, n] : r.valence_histogram) valence += " " + std::to_string(v) + ":" + std::to_string(n);
-    std::printf("%-16s %s faces %zu genus %s good %.1f%% angle min %.1f max %.1f | val%s | dist max %.3f mean %.4f vtx %.3f (voxels) | %.2f s unsnapped %zu collapses %zu rotations %zu%s\n",
+    std::printf("%-16s %s faces %zu genus %s good %.1f%% angle min %.1f max %.1f | val%s | dist max %.3f mean %.4f vtx %.3f (voxels) | %.2f s unsnapped %zu collapses %zu rotations %zu features %zu%s\n",
                 scene.name.c_str(), r.validity.valid ? "valid" : validity_summary(r).c_str(), r.faces, genus.c_str(),
                 100.0 * r.good_corner_fraction, r.quad_corner_angles_deg.min, r.quad_corner_angles_deg.max, valence.c_str(),
                 d.max / o.voxel_size, d.mean / o.voxel_size, vertex_max / o.voxel_size, seconds, st.unsnapped_vertices,
-                st.diagonal_collapses, st.edge_rotations, st.connectivity_fix_undone ? " UNDONE" : "");
+                st.diagonal_collapses, st.edge_rotations, st.feature_vertices, st.connectivity_fix_undone ? " UNDONE" : "");
+    if (std::getenv("RQ_WORST")) {
+        // The five sharpest corners: where, at which valence, how far their vertex moved off the surface.
+        std::vector<size_t> valence(mesh.vertex_count(), 0);
+        for (size_t f = 0; f < mesh.face_count(); ++f)
+            for (uint32_t c = 0; c < mesh.face_size(f); ++c) ++valence[mesh.face(f)[c]];
+        std::vector<std::pair<double, uint32_t>> corners;
+        for (size_t f = 0; f < mesh.face_count(); ++f)
+            for (int c = 0; c < 4; ++c) {
+                const uint32_t* q = mesh.face(f);
+                const Vec3 a = mesh.positions[q[(c + 3) % 4]] - mesh.positions[q[c]], b = mesh.positions[q[(c + 1) % 4]] - mesh.positions[q[c]];
+                corners.emplace_back(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 57.29577951, q[c]);
+            }
+        std::sort(corners.begin(), corners.end());
+        for (size_t i = 0; i < 5 && i < corners.size(); ++i) {
+            const Vec3 p = mesh.positions[corners[i].second];
+            std::printf("  %.1f deg at vertex %u valence %zu (%.3f %.3f %.3f)\n", corners[i].first, corners[i].second,
+                        valence[corners[i].second], p.x(), p.y(), p.z());
+        }
+    }
     return 0;
 }

@@ -10,6 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -142,6 +143,8 @@ void relax_along_surface(const PolyMesh& mesh, const std::vector<std::vector<uin
     });
 }
 
+constexpr int kFeatureRounds = 4;
+
 // Every vertex onto the surface (where the source has a closest point); nothing without a surface.
 void project_onto(const SceneSource* surface, std::vector<Vec3>& p) {
     if (!surface) return;
@@ -153,12 +156,97 @@ void project_onto(const SceneSource* surface, std::vector<Vec3>& p) {
     });
 }
 
+// Vertices near a sharp edge or corner of the surface onto it. The surface's normals at the closest points of
+// the vertex and of its edges' midpoints and faces' centres tell planes apart (more than feature_angle_deg
+// between two of them); the point nearest the vertex that is on all of them (the least-squares meeting point
+// of their tangent planes, as in dual contouring) is taken when it is on the surface, within half a voxel
+// and nearer this vertex than any neighbour (one vertex per piece of edge).
+void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& neighbours,
+                      const std::vector<std::vector<uint32_t>>& faces_around, const SceneSource& surface, double h,
+                      double feature_angle_deg, size_t* snapped) {
+    const std::vector<Vec3>& p = mesh.positions;
+    const double cos_feature = std::cos(feature_angle_deg * 3.14159265358979323846 / 180.0), e = 1e-3 * h;
+    const double cos_widest = std::cos(150.0 * 3.14159265358979323846 / 180.0), cos_narrowest = std::cos(30.0 * 3.14159265358979323846 / 180.0);
+    auto normal_at = [&](const Vec3& q) {
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 d = Vec3::Zero();
+            d[a] = e;
+            g[a] = surface.signed_distance(q + d) - surface.signed_distance(q - d);
+        }
+        const double len = g.norm();
+        return len > 0.0 ? Vec3(g / len) : Vec3(Vec3::Zero());
+    };
+    std::vector<Vec3> next = p;
+    std::vector<uint8_t> moved(p.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+        std::vector<Vec3> at, normal;
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            at.assign(1, p[v]);
+            for (uint32_t w : neighbours[v]) at.push_back(surface.closest_point(0.5 * (p[v] + p[w])));
+            for (uint32_t f : faces_around[v]) {
+                const uint32_t* q = mesh.face(f);
+                at.push_back(surface.closest_point(0.25 * (p[q[0]] + p[q[1]] + p[q[2]] + p[q[3]])));
+            }
+            normal.clear();
+            bool feature = false;
+            for (const Vec3& q : at) {
+                normal.push_back(normal_at(q));
+                for (size_t i = 0; i + 1 < normal.size(); ++i) feature |= normal[i].dot(normal.back()) < cos_feature;
+            }
+            if (!feature) continue;
+            Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+            Vec3 b = Vec3::Zero();
+            for (size_t i = 0; i < at.size(); ++i) {
+                if (!at[i].allFinite() || normal[i].isZero()) continue;
+                const Eigen::Matrix3d nn = normal[i] * normal[i].transpose();
+                a += nn;
+                b += nn * (at[i] - p[v]);
+            }
+            // Least squares about the vertex: directions the planes do not fix (along the edge) keep its place.
+            const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(a);
+            Vec3 x = p[v];
+            const double largest = eig.eigenvalues()[2];
+            int rank = 0;
+            for (int k = 0; k < 3; ++k) {
+                const double l = eig.eigenvalues()[k];
+                if (!(l > 0.02 * largest)) continue;
+                ++rank;
+                const Vec3 u = eig.eigenvectors().col(k);
+                x += u * (u.dot(b) / l);
+            }
+            if (rank < 2 || (x - p[v]).norm() > 0.5 * h || std::abs(surface.signed_distance(x)) > 0.02 * h) continue;
+            bool nearest = true;
+            for (uint32_t w : neighbours[v]) nearest &= (x - p[v]).norm() < (x - p[w]).norm();
+            if (!nearest) continue;
+            // Not where it would flatten or fold a corner of its quads (an edge running across them diagonally).
+            bool shapely = true;
+            for (uint32_t f : faces_around[v]) {
+                const uint32_t* q = mesh.face(f);
+                for (int c = 0; c < 4 && shapely; ++c) {
+                    auto at_ = [&](int k) { return q[k] == v ? x : p[q[k]]; };
+                    const Vec3 u = (at_((c + 3) % 4) - at_(c)).normalized(), w = (at_((c + 1) % 4) - at_(c)).normalized();
+                    shapely = u.dot(w) > cos_widest && u.dot(w) < cos_narrowest;
+                }
+            }
+            if (!shapely) continue;
+            next[v] = x;
+            moved[v] = 1;
+        }
+    });
+    mesh.positions.swap(next);
+    if (snapped) {
+        *snapped = 0;
+        for (uint8_t m : moved) *snapped += m;
+    }
+}
+
 // Relaxation rounds, each followed by the move onto the surface; then where the moves made faces cross
 // (closest points of neighbours collapsing onto a sharp edge, thin walls), the vertices of the faces involved
 // go back to their surface-nets places `nets`. False if faces still cross after that (never for the
 // staircase connectivity, whose surface-nets places lie in their own cells; true when untangling is off).
 bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const SceneSource* surface, const VoxelQuadOptions& options,
-                         size_t& unsnapped) {
+                         size_t& unsnapped, size_t* feature_vertices) {
     if (options.smoothing_rounds > 0) {
         std::vector<std::vector<uint32_t>> neighbours(mesh.positions.size());
         for (size_t f = 0; f < mesh.face_count(); ++f)
@@ -171,11 +259,18 @@ bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const Sc
             std::sort(n.begin(), n.end());
             n.erase(std::unique(n.begin(), n.end()), n.end());
         }
+        std::vector<std::vector<uint32_t>> faces_around(options.keep_features && surface ? mesh.positions.size() : 0);
+        for (size_t f = 0; f < mesh.face_count() && !faces_around.empty(); ++f)
+            for (int c = 0; c < 4; ++c) faces_around[mesh.face(f)[c]].push_back(uint32_t(f));
         for (int round = 0; round < options.smoothing_rounds; ++round) {
             std::vector<Vec3> next;
             relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, next);
             project_onto(surface, next);
             mesh.positions.swap(next);
+            // The last rounds only: the normals cost six distances per sample, and the edges need the
+            // neighbours settled first.
+            if (!faces_around.empty() && round >= options.smoothing_rounds - kFeatureRounds)
+                snap_to_features(mesh, neighbours, faces_around, *surface, options.voxel_size, options.feature_angle_deg, feature_vertices);
         }
     }
     unsnapped = 0;
@@ -430,7 +525,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         for (size_t v = 0; v < fixed_nets.size(); ++v) fixed_nets[v] /= double(merged[v]);
         project_onto(snap ? surface : nullptr, fixed.positions);
         size_t unsnapped = 0;
-        if (place_along_surface(fixed, fixed_nets, snap ? surface : nullptr, options, unsnapped)) {
+        if (place_along_surface(fixed, fixed_nets, snap ? surface : nullptr, options, unsnapped, &st.feature_vertices)) {
             st.diagonal_collapses = vs.diagonal_collapses;
             st.edge_rotations = vs.edge_rotations;
             st.unsnapped_vertices = unsnapped;
@@ -440,7 +535,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         }
     }
     if (!options.fix_connectivity || st.connectivity_fix_undone)
-        place_along_surface(mesh, nets, snap ? surface : nullptr, options, st.unsnapped_vertices);
+        place_along_surface(mesh, nets, snap ? surface : nullptr, options, st.unsnapped_vertices, &st.feature_vertices);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = st;
     return mesh;

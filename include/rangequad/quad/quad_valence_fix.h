@@ -28,7 +28,7 @@ struct QuadValenceOptions {
     int max_passes = 20;
     // A quad made by an operation must have every corner turning the same way as the quad's normal, and that
     // normal within this angle of the normal of the faces it replaces (degrees).
-    double max_normal_turn_deg = 60.0;
+    double max_normal_turn_deg = 45.0;
 };
 
 struct QuadValenceStats {

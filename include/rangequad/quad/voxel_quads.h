@@ -53,6 +53,13 @@ struct VoxelQuadOptions {
     double laplacian_weight = 1.0 / 3.0;
     // Move vertices onto the surface when the source has a distance.
     bool snap_to_surface = true;
+    // Vertices beside a sharp edge or corner of the surface (normals more than feature_angle_deg apart
+    // around them) onto it in the last rounds, where the source has a distance. Off by default: on CAD parts
+    // it brings the mean distance to the surface down 1.2-4x, but the edges run diagonally across the
+    // grid's quads, so the quads along them get worse corners (1-4 % fewer corners in [70, 110] degrees),
+    // and it costs six distances per sample (about a second on a mesh source of 3000 quads).
+    bool keep_features = false;
+    double feature_angle_deg = 45.0;
     // Fewer irregular vertices before the smoothing: diagonal collapses and edge rotations (quad_valence_fix.h)
     // on the staircase connectivity. Undone (the staircase kept) if faces still cross after untangling.
     bool fix_connectivity = true;
@@ -76,7 +83,8 @@ struct VoxelQuadStats {
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t diagonal_collapses = 0, edge_rotations = 0;  // connectivity fixes kept
     bool connectivity_fix_undone = false;  // the fixes left faces crossing: the staircase connectivity kept
-    size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
+    size_t unsnapped_vertices = 0;
+    size_t feature_vertices = 0;  // on a sharp edge or corner after the last round  // put back off the surface because faces crossed there
     bool inside_from_distance = false;  // else from the range images' hit parity
     double seconds = 0.0;
 };
