@@ -167,3 +167,110 @@ TEST(VoxelQuads, SpecksBelowTheResolutionAreDroppedSmallPartsKept) {
     const MeshReport alone = mesh_of(make_box(Vec3(0.12, 0.12, 0.12)), st);
     EXPECT_EQ(alone.components.size(), 1u);
 }
+
+namespace {
+
+size_t irregular(const MeshReport& r) {
+    size_t n = 0;
+    for (const auto& [valence, count] : r.valence_histogram) n += valence != 4 ? count : 0;
+    return n;
+}
+
+Mat4 rotation(const Vec3& axis, double degrees) {
+    Mat4 m = Mat4::Identity();
+    m.topLeftCorner<3, 3>() = Eigen::AngleAxisd(degrees * 3.14159265358979323846 / 180.0, axis.normalized()).toRotationMatrix();
+    return m;
+}
+
+}  // namespace
+
+// The staircase of voxel faces on a sphere leaves about half of the vertices irregular (valence-3 corners of
+// the steps, valence-5 and -6 in their hollows) and only about 60 % of the corners in [70, 110] degrees;
+// the connectivity fixes and the square-fit relaxation leave few irregular vertices and square quads, with
+// every vertex still on the sphere. The centre is off the grid's symmetry so the steps are not special.
+TEST(VoxelQuads, SphereQuadsAreNearlySquareAndOnTheSphere) {
+    const Vec3 centre(0.031, 0.017, -0.043);
+    CsgSource src(make_transform(make_sphere(1.0), translation(centre)), "sphere");
+    VoxelQuadOptions o;
+    o.voxel_size = 0.12;
+    VoxelQuadStats st;
+    const PolyMesh m = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
+    const MeshReport r = check(m);
+    EXPECT_TRUE(r.validity.valid) << validity_summary(r);
+    EXPECT_EQ(genera(r), (std::vector<int>{0}));
+    EXPECT_FALSE(st.connectivity_fix_undone);
+    EXPECT_GT(st.diagonal_collapses, 0u);
+    EXPECT_GT(r.good_corner_fraction, 0.9);
+    EXPECT_GT(r.quad_corner_angles_deg.min, 40.0);
+    EXPECT_LT(r.quad_corner_angles_deg.max, 140.0);
+    EXPECT_LT(double(irregular(r)), 0.15 * double(m.vertex_count()));
+    for (const Vec3& p : m.positions) EXPECT_NEAR((p - centre).norm(), 1.0, 1e-3 * o.voxel_size);
+}
+
+// The same on a torus (genus 1: the fixes keep the Euler characteristic) and a hollow sphere (two walls, the
+// inner one inward).
+TEST(VoxelQuads, ConnectivityFixesKeepTheGenusOfTorusAndHollowSphere) {
+    struct Case {
+        SdfNodePtr solid;
+        std::vector<int> genus;
+    };
+    const Case cases[] = {{make_transform(make_torus(1.0, 0.35), rotation(Vec3(1, 2, 0), 25.0)), {1}},
+                          {make_difference({make_sphere(1.0), make_sphere(0.6)}), {0, 0}}};
+    for (const Case& c : cases) {
+        CsgSource src(c.solid, "solid");
+        VoxelQuadOptions o;
+        o.voxel_size = 0.1;
+        VoxelQuadStats st;
+        const MeshReport r = check(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
+        EXPECT_TRUE(r.validity.valid) << validity_summary(r);
+        EXPECT_EQ(genera(r), c.genus);
+        EXPECT_FALSE(st.connectivity_fix_undone);
+        EXPECT_GT(r.good_corner_fraction, 0.85);
+        o.fix_connectivity = false;
+        const MeshReport staircase = check(voxel_quad_mesh(RangeImageSet{}, &src, o));
+        EXPECT_LT(2 * irregular(r), irregular(staircase));
+    }
+}
+
+// An axis-aligned box whose faces fall between grid planes: no connectivity change has a gain (the faces
+// are regular grids, the corners need valence 3) and every vertex is on the box. A box turned against the
+// grid, with the feature snapping: each of its corners gets a vertex on it (without it, the nearest vertex
+// of some corner is half a voxel away: the closest-point moves put vertices on faces, not corners).
+TEST(VoxelQuads, BoxCornersGetVerticesWithFeatureSnapping) {
+    {
+        CsgSource src(make_box(Vec3(1.33, 0.91, 0.67)), "box");
+        VoxelQuadOptions o;
+        o.voxel_size = 0.1;
+        VoxelQuadStats st;
+        const PolyMesh m = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
+        const MeshReport r = check(m);
+        EXPECT_TRUE(r.validity.valid) << validity_summary(r);
+        EXPECT_EQ(st.diagonal_collapses + st.edge_rotations, 0u);
+        EXPECT_EQ(irregular(r), 8u);
+        EXPECT_GT(r.good_corner_fraction, 0.99);
+        for (const Vec3& p : m.positions) EXPECT_LT(std::abs(src.signed_distance(p)), 1e-9);
+    }
+    const Vec3 size(1.3, 0.9, 0.7);
+    const Mat4 turn = rotation(Vec3(1, 2, 3), 20.0);
+    CsgSource src(make_transform(make_box(size), turn), "turned box");
+    VoxelQuadOptions o;
+    o.voxel_size = 0.1;
+    o.keep_features = true;
+    VoxelQuadStats st;
+    const PolyMesh m = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
+    const MeshReport r = check(m);
+    EXPECT_TRUE(r.validity.valid) << validity_summary(r);
+    EXPECT_EQ(genera(r), (std::vector<int>{0}));
+    EXPECT_GT(st.feature_vertices, 8u);
+    EXPECT_EQ(st.unsnapped_vertices, 0u);
+    for (int k = 0; k < 8; ++k) {
+        const Vec3 local = 0.5 * Vec3(k & 1 ? size.x() : -size.x(), k & 2 ? size.y() : -size.y(), k & 4 ? size.z() : -size.z());
+        const Vec3 corner = (turn * local.homogeneous()).head<3>();
+        double nearest = 1e9;
+        for (const Vec3& p : m.positions) nearest = std::min(nearest, (p - corner).norm());
+        EXPECT_LT(nearest, 0.01 * o.voxel_size) << "corner " << k;
+    }
+    // Snapped vertices are where the tangent planes meet, which the finite-difference normals at the samples
+    // find to within the snap's acceptance (1/50 voxel from the surface); the others are on the surface.
+    for (const Vec3& p : m.positions) EXPECT_LT(std::abs(src.signed_distance(p)), 0.02 * o.voxel_size);
+}

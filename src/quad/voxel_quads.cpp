@@ -84,10 +84,18 @@ struct Face {
     Vec3 crossing = Vec3::Zero();     // where the segment between the two voxel centres meets the surface
 };
 
+// Where the feature snapping put a vertex: free (0 planes), on an edge (2: it may slide along `along`) or on a
+// corner (3: it stays).
+struct FeatureConstraint {
+    uint8_t planes = 0;
+    Vec3 along = Vec3::Zero();
+};
+
 // One round of relaxation: every vertex moves relaxation_step of the way toward its target, along the
 // surface only (the component along the vertex normal is removed: smoothing must not shrink the solid).
 void relax_along_surface(const PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& neighbours, VoxelRelaxation kind,
-                         double step_fraction, double laplacian_weight, std::vector<Vec3>& next) {
+                         double step_fraction, double laplacian_weight, const std::vector<FeatureConstraint>& features,
+                         std::vector<Vec3>& next) {
     const std::vector<Vec3>& p = mesh.positions;
     const size_t nv = p.size(), nf = mesh.face_count();
     std::vector<Vec3> normal(nv, Vec3::Zero());
@@ -138,12 +146,14 @@ void relax_along_surface(const PolyMesh& mesh, const std::vector<std::vector<uin
                 const Vec3 n = normal[v] / len;
                 step -= n * n.dot(step);
             }
+            if (!features.empty() && features[v].planes >= 2)
+                step = features[v].planes == 3 ? Vec3::Zero() : Vec3(features[v].along * features[v].along.dot(step));
             next[v] = p[v] + step;
         }
     });
 }
 
-constexpr int kFeatureRounds = 4;
+constexpr int kFeatureRounds = 6;
 
 // Every vertex onto the surface (where the source has a closest point); nothing without a surface.
 void project_onto(const SceneSource* surface, std::vector<Vec3>& p) {
@@ -163,10 +173,13 @@ void project_onto(const SceneSource* surface, std::vector<Vec3>& p) {
 // and nearer this vertex than any neighbour (one vertex per piece of edge).
 void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& neighbours,
                       const std::vector<std::vector<uint32_t>>& faces_around, const SceneSource& surface, double h,
-                      double feature_angle_deg, size_t* snapped) {
+                      double feature_angle_deg, std::vector<FeatureConstraint>& constraint) {
     const std::vector<Vec3>& p = mesh.positions;
     const double cos_feature = std::cos(feature_angle_deg * 3.14159265358979323846 / 180.0), e = 1e-3 * h;
-    const double cos_widest = std::cos(150.0 * 3.14159265358979323846 / 180.0), cos_narrowest = std::cos(30.0 * 3.14159265358979323846 / 180.0);
+    // Corners of the quads a snap may make: within [30, 150] degrees on an edge; a corner of the surface is
+    // one point worth more (its vertex often has four quads, not three), within [10, 170].
+    auto cos_deg = [](double d) { return std::cos(d * 3.14159265358979323846 / 180.0); };
+    const double cos_widest = cos_deg(150.0), cos_narrowest = cos_deg(30.0), cos_widest_corner = cos_deg(170.0), cos_narrowest_corner = cos_deg(10.0);
     auto normal_at = [&](const Vec3& q) {
         Vec3 g;
         for (int a = 0; a < 3; ++a) {
@@ -177,8 +190,10 @@ void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& 
         const double len = g.norm();
         return len > 0.0 ? Vec3(g / len) : Vec3(Vec3::Zero());
     };
-    std::vector<Vec3> next = p;
-    std::vector<uint8_t> moved(p.size(), 0);
+    // First every vertex's candidate place, then which candidates are taken (each decision reads the others'
+    // candidates only, so the result does not depend on the order).
+    std::vector<Vec3> candidate = p;
+    std::vector<FeatureConstraint> found(p.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
         std::vector<Vec3> at, normal;
         for (size_t v = r.begin(); v != r.end(); ++v) {
@@ -208,16 +223,35 @@ void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& 
             Vec3 x = p[v];
             const double largest = eig.eigenvalues()[2];
             int rank = 0;
+            Vec3 free_direction = Vec3::Zero();
             for (int k = 0; k < 3; ++k) {
                 const double l = eig.eigenvalues()[k];
-                if (!(l > 0.02 * largest)) continue;
+                if (!(l > 0.02 * largest)) {
+                    free_direction = eig.eigenvectors().col(k);
+                    continue;
+                }
                 ++rank;
                 const Vec3 u = eig.eigenvectors().col(k);
                 x += u * (u.dot(b) / l);
             }
-            if (rank < 2 || (x - p[v]).norm() > 0.5 * h || std::abs(surface.signed_distance(x)) > 0.02 * h) continue;
+            // A corner is one point: the nearest vertex takes it from up to a voxel away.
+            if (rank < 2 || (x - p[v]).norm() > (rank == 3 ? 1.0 : 0.5) * h || std::abs(surface.signed_distance(x)) > 0.02 * h) continue;
+            candidate[v] = x;
+            found[v].planes = uint8_t(rank);
+            found[v].along = free_direction;
+        }
+    });
+    std::vector<Vec3> next = p;
+    constraint.assign(p.size(), FeatureConstraint{});
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            if (found[v].planes < 2) continue;
+            const Vec3 x = candidate[v];
+            // One vertex per piece of edge, one per corner: a neighbour with a candidate of as many planes
+            // that is nearer to this place takes it.
             bool nearest = true;
-            for (uint32_t w : neighbours[v]) nearest &= (x - p[v]).norm() < (x - p[w]).norm();
+            for (uint32_t w : neighbours[v])
+                nearest &= found[w].planes < found[v].planes || (x - p[v]).norm() < (x - p[w]).norm();
             if (!nearest) continue;
             // Not where it would flatten or fold a corner of its quads (an edge running across them diagonally).
             bool shapely = true;
@@ -226,19 +260,16 @@ void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& 
                 for (int c = 0; c < 4 && shapely; ++c) {
                     auto at_ = [&](int k) { return q[k] == v ? x : p[q[k]]; };
                     const Vec3 u = (at_((c + 3) % 4) - at_(c)).normalized(), w = (at_((c + 1) % 4) - at_(c)).normalized();
-                    shapely = u.dot(w) > cos_widest && u.dot(w) < cos_narrowest;
+                    shapely = found[v].planes == 3 ? u.dot(w) > cos_widest_corner && u.dot(w) < cos_narrowest_corner
+                                                   : u.dot(w) > cos_widest && u.dot(w) < cos_narrowest;
                 }
             }
             if (!shapely) continue;
             next[v] = x;
-            moved[v] = 1;
+            constraint[v] = found[v];
         }
     });
     mesh.positions.swap(next);
-    if (snapped) {
-        *snapped = 0;
-        for (uint8_t m : moved) *snapped += m;
-    }
 }
 
 // Relaxation rounds, each followed by the move onto the surface; then where the moves made faces cross
@@ -262,15 +293,20 @@ bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const Sc
         std::vector<std::vector<uint32_t>> faces_around(options.keep_features && surface ? mesh.positions.size() : 0);
         for (size_t f = 0; f < mesh.face_count() && !faces_around.empty(); ++f)
             for (int c = 0; c < 4; ++c) faces_around[mesh.face(f)[c]].push_back(uint32_t(f));
+        std::vector<FeatureConstraint> constraint;
         for (int round = 0; round < options.smoothing_rounds; ++round) {
             std::vector<Vec3> next;
-            relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, next);
+            relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, constraint, next);
             project_onto(surface, next);
             mesh.positions.swap(next);
             // The last rounds only: the normals cost six distances per sample, and the edges need the
             // neighbours settled first.
             if (!faces_around.empty() && round >= options.smoothing_rounds - kFeatureRounds)
-                snap_to_features(mesh, neighbours, faces_around, *surface, options.voxel_size, options.feature_angle_deg, feature_vertices);
+                snap_to_features(mesh, neighbours, faces_around, *surface, options.voxel_size, options.feature_angle_deg, constraint);
+        }
+        if (feature_vertices) {
+            *feature_vertices = 0;
+            for (const FeatureConstraint& c : constraint) *feature_vertices += c.planes >= 2;
         }
     }
     unsnapped = 0;
