@@ -110,6 +110,7 @@ struct MeshArgs {
     std::string method = "auto";
     size_t max_param_samples = 150000;
     bool no_repair = false;
+    bool voxel_features = false;
 };
 
 struct PreviewArgs {
@@ -511,6 +512,7 @@ int run_mesh(const MeshArgs& a) {
     }
     const MeshMethod method = parse_mesh_method(a.method);
     if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
+    o.voxel.keep_features = a.voxel_features;
     const QuadMeshResult r = mesh_quads(set, source.get(), o, method);
     const MeshReport& rep = r.report;
     if (!a.in.quiet) {
@@ -528,6 +530,10 @@ int run_mesh(const MeshArgs& a) {
                         "inside from %s, %zu vertices kept off the surface where faces crossed\n",
                         r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2], r.voxel.voxel_size, r.voxel.faces,
                         r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
+            std::printf("voxel quads: %zu diagonal collapses, %zu edge rotations toward valence 4%s", r.voxel.diagonal_collapses, r.voxel.edge_rotations,
+                        r.voxel.connectivity_fix_undone ? " (undone: faces crossed)" : "");
+            if (a.voxel_features) std::printf(", %zu vertices on sharp edges or corners", r.voxel.feature_vertices);
+            std::printf("\n");
         }
         std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
@@ -589,7 +595,9 @@ int run_mesh(const MeshArgs& a) {
         if (r.method_used == MeshMethod::Voxel) {
             j["voxel"] = {{"grid", {r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2]}}, {"faces", r.voxel.faces},
                           {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"split_vertices", r.voxel.split_vertices},
-                          {"inside_from_distance", r.voxel.inside_from_distance}};
+                          {"inside_from_distance", r.voxel.inside_from_distance}, {"diagonal_collapses", r.voxel.diagonal_collapses},
+                          {"edge_rotations", r.voxel.edge_rotations}, {"connectivity_fix_undone", r.voxel.connectivity_fix_undone},
+                          {"feature_vertices", r.voxel.feature_vertices}};
             j["seconds"]["voxel_quads"] = r.seconds_voxel;
         }
         j["quads"] = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;
@@ -868,6 +876,9 @@ int main(int argc, char** argv) {
                      "auto (the parametrization's quads; voxel quads where those are not valid), param (those only), "
                      "voxel (voxel quads only: fast, grid-aligned)")
         ->check(CLI::IsMember({"auto", "param", "voxel"}));
+    mesh->add_flag("--voxel-features", ma.voxel_features,
+                   "voxel quads: put vertices beside sharp edges and corners onto them (CAD parts: closer to the "
+                   "surface, somewhat worse corners along the edges; slower on mesh inputs)");
     mesh->add_option("--max-param-samples", ma.max_param_samples,
                      "auto: above this many range-image samples, skip the parametrization (minutes of solve) for voxel "
                      "quads (default 150000; 0: no limit)");

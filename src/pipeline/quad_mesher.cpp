@@ -14,8 +14,10 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-// The staircase of cubes has about 1.5 x area / voxel^2 faces: this ratio gives the quad size's count.
-constexpr double kVoxelPerQuadSize = 1.22;
+// The staircase of cubes has about 1.5 x area / voxel^2 faces, and the valence fixes' diagonal collapses take
+// up to a tenth of them away on curved surfaces: this ratio gives about the quad size's count there (flat,
+// axis-aligned parts lose none and get up to a fifth more).
+constexpr double kVoxelPerQuadSize = 1.16;
 
 }  // namespace
 
@@ -66,7 +68,7 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
     }
     if (options.progress) options.progress("voxel quads");
     const auto t = std::chrono::steady_clock::now();
-    VoxelQuadOptions vo;
+    VoxelQuadOptions vo = options.voxel;
     vo.voxel_size = kVoxelPerQuadSize * out.quad_size;
     vo.snap_to_surface = options.quads.snap_to_surface;
     out.mesh = voxel_quad_mesh(set, surface, vo, &out.voxel);

@@ -11,6 +11,7 @@
 #include "rangequad/quad/mesh_check.h"
 #include "rangequad/quad/quad_extraction.h"
 #include "rangequad/quad/quad_mesh_repair.h"
+#include "rangequad/quad/voxel_quads.h"
 #include "rangequad/scene/scene_source.h"
 
 namespace rangequad {
@@ -27,6 +28,9 @@ struct PipelineOptions {
     bool repair = true;
     QuadRepairOptions repair_options;
     MeshCheckOptions check;
+    // Voxel quads (mesh_quads): everything but voxel_size, which follows the quad size, and snap_to_surface,
+    // which follows quads.snap_to_surface.
+    VoxelQuadOptions voxel;
     // Above this many range-image samples (hits; the atlas makes somewhat fewer triangles) the
     // parametrization is not attempted (SolverError before the atlas): its solve grows faster than linearly
     // (see README, Performance) and would run for many minutes. 0 = no limit. mesh_quads in Auto mode then

@@ -31,7 +31,8 @@ struct QuadMeshResult {
 };
 
 // Voxel quads are sized to the parametrization's quad size (or, without one, to the options' quad size or
-// count over the range images' surface area): voxel = 1.22 x quad size gives about the same count.
+// count over the range images' surface area): voxel = 1.16 x quad size gives about the same count on
+// curved surfaces (more on flat, axis-aligned parts).
 // Throws what the stages throw; in Auto mode a SolverError of the parametrization is caught and reported as
 // the fallback reason instead.
 QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options,

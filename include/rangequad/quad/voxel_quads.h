@@ -12,15 +12,20 @@
 //    touch become one solid (their union); then every grid edge has two faces. Around a grid point, faces
 //    linked through their shared edges form cycles (two cones meeting at a point make two), and each cycle
 //    gets its own vertex: every vertex has one disk of faces.
-// 4. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
+// 4. Connectivity: the staircase leaves about half of the vertices irregular on curved surfaces (valence 3
+//    on the steps' corners, 5 and 6 in their hollows); greedy diagonal collapses and edge rotations
+//    (quad_valence_fix.h) make most of them regular, keeping the mesh closed, manifold and of its genus.
+// 5. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
 //    two voxels cross the surface (linear in the signed distance; midpoints without one: the dual-contouring
-//    placement of surface nets), then a few rounds of tangential smoothing, each followed by a move onto the
-//    surface (SceneSource::closest_point) where the source has a distance. Where faces cross after that
-//    (neighbours collapsing onto a sharp edge, thin walls), their vertices go back to the surface-nets
-//    places, inside their own cells.
+//    placement of surface nets; merged vertices at the mean of theirs), then rounds of relaxation along the
+//    surface toward the squares fitted to the quads (VoxelRelaxation::SquareFit), each followed by a move
+//    onto the surface (SceneSource::closest_point) where the source has a distance. Where faces cross after
+//    that (neighbours collapsing onto a sharp edge, thin walls), their vertices go back to the surface-nets
+//    places; if faces still cross with the changed connectivity (whose surface-nets places, unlike the
+//    staircase's, are not each inside their own cell), the whole step is redone on the staircase.
 // The genus is that of the face-connected voxel solid: features thinner than a voxel are lost or cut, and
-// sharp edges are only as sharp as the closest-point moves make them. Deterministic (independent of the
-// thread count).
+// sharp edges are only as sharp as the closest-point moves (or keep_features) make them. Deterministic
+// (independent of the thread count).
 #include <cstddef>
 
 #include "rangequad/core/poly_mesh.h"
@@ -40,8 +45,9 @@ enum class VoxelRelaxation {
 
 struct VoxelQuadOptions {
     // Grid spacing in scene units (> 0). The boundary of inside cubes has about 1.5 x area / voxel_size^2
-    // faces (the staircase of a surface at a random angle), so voxel_size = 1.22 x the quad size gives about
-    // the count of a parametrized mesh of that quad size.
+    // faces (the staircase of a surface at a random angle), and the diagonal collapses of fix_connectivity
+    // take up to a tenth of them away on curved surfaces, so voxel_size = 1.16 x the quad size gives about
+    // the count of a parametrized mesh of that quad size there.
     double voxel_size = 0.0;
     // Rounds of tangential smoothing (each followed by the move onto the surface); 0 = surface-nets positions.
     int smoothing_rounds = 20;
