@@ -67,6 +67,35 @@ void expect_closed_manifold(const PolyMesh& m, long long euler) {
     for (const auto& [valence, count] : r.valence_histogram) EXPECT_GE(valence, 3u);
 }
 
+// Turns the edge shared by two quads side by side on a side of subdivided_cube(4), a = (p00 p10 p11 p01) and
+// b = (p10 p20 p21 p11), to p00-p21: p10 and p11 (inside the side) become valence 3, p00 and p21 valence 5.
+// p00 is on an edge of the cube when `p00_on_cube_edge`, else inside the side like the others.
+PolyMesh cube_with_a_turned_edge(bool p00_on_cube_edge) {
+    PolyMesh cube = subdivided_cube(4);
+    auto on_border = [&](uint32_t v) {
+        int extreme = 0;
+        for (int a = 0; a < 3; ++a) extreme += cube.positions[v][a] == 0.0 || cube.positions[v][a] == 4.0;
+        return extreme;  // 1 inside a side, 2 on an edge, 3 at a corner
+    };
+    size_t fa = SIZE_MAX, fb = SIZE_MAX;
+    for (size_t f = 0; f < cube.face_count() && fb == SIZE_MAX; ++f)
+        for (size_t g = 0; g < cube.face_count() && fb == SIZE_MAX; ++g) {
+            const uint32_t *a = cube.face(f), *b = cube.face(g);
+            if (f != g && b[0] == a[1] && b[3] == a[2] && on_border(a[0]) == (p00_on_cube_edge ? 2 : 1) && on_border(a[1]) == 1 &&
+                on_border(a[2]) == 1 && on_border(b[2]) == 1)
+                fa = f, fb = g;
+        }
+    EXPECT_NE(fb, SIZE_MAX);
+    if (fb == SIZE_MAX) return cube;
+    const uint32_t p00 = cube.face(fa)[0], p10 = cube.face(fa)[1], p11 = cube.face(fa)[2], p01 = cube.face(fa)[3];
+    const uint32_t p20 = cube.face(fb)[1], p21 = cube.face(fb)[2];
+    const uint32_t turned_a[4] = {p00, p10, p20, p21}, turned_b[4] = {p21, p11, p01, p00};
+    std::copy(turned_a, turned_a + 4, cube.face_vertices.begin() + cube.face_offsets[fa]);
+    std::copy(turned_b, turned_b + 4, cube.face_vertices.begin() + cube.face_offsets[fb]);
+    EXPECT_EQ(irregular(cube), 12u);
+    return cube;
+}
+
 }  // namespace
 
 TEST(QuadValenceFix, CubesHaveNothingToFix) {
@@ -81,33 +110,24 @@ TEST(QuadValenceFix, CubesHaveNothingToFix) {
     }
 }
 
-// Turning one interior edge of a side makes its ends valence 3 and the corners it now joins valence 5; the
-// fix turns it back (or does something as good): eight irregular vertices again, the cube's corners.
+// The fix turns the edge back (or does something as good): eight irregular vertices again, the cube's corners.
 TEST(QuadValenceFix, AnEdgeTurnedByHandIsTurnedBack) {
-    PolyMesh cube = subdivided_cube(4);
-    // Two quads side by side on a side: a = (p00 p10 p11 p01), b = (p10 p20 p21 p11), sharing p10-p11, with
-    // p00, p10, p11, p21 all regular (inside the side), so the turn changes four valences.
-    std::vector<int> valence(cube.vertex_count(), 0);
-    for (uint32_t v : cube.face_vertices) ++valence[v];
-    size_t fa = SIZE_MAX, fb = SIZE_MAX;
-    for (size_t f = 0; f < cube.face_count() && fb == SIZE_MAX; ++f)
-        for (size_t g = 0; g < cube.face_count() && fb == SIZE_MAX; ++g) {
-            const uint32_t *a = cube.face(f), *b = cube.face(g);
-            if (f != g && b[0] == a[1] && b[3] == a[2] && valence[a[0]] == 4 && valence[a[1]] == 4 && valence[a[2]] == 4 &&
-                valence[b[2]] == 4)
-                fa = f, fb = g;
-        }
-    ASSERT_NE(fb, SIZE_MAX);
-    const uint32_t p00 = cube.face(fa)[0], p10 = cube.face(fa)[1], p11 = cube.face(fa)[2], p01 = cube.face(fa)[3];
-    const uint32_t p20 = cube.face(fb)[1], p21 = cube.face(fb)[2];
-    const uint32_t turned_a[4] = {p00, p10, p20, p21}, turned_b[4] = {p21, p11, p01, p00};
-    std::copy(turned_a, turned_a + 4, cube.face_vertices.begin() + cube.face_offsets[fa]);
-    std::copy(turned_b, turned_b + 4, cube.face_vertices.begin() + cube.face_offsets[fb]);
-    ASSERT_EQ(irregular(cube), 12u);
     QuadValenceStats st;
-    const PolyMesh out = improve_quad_valences(cube, {}, nullptr, &st);
+    const PolyMesh out = improve_quad_valences(cube_with_a_turned_edge(false), {}, nullptr, &st);
     EXPECT_EQ(irregular(out), 8u);
     EXPECT_EQ(st.irregular_after, 8u);
+    expect_closed_manifold(out, 2);
+}
+
+// Beside a crease (a vertex on an edge of the cube, whose faces' normals part by 90 degrees) nothing is
+// changed, unless the crease limit is lifted.
+TEST(QuadValenceFix, CreasesAreLeftAlone) {
+    const PolyMesh turned = cube_with_a_turned_edge(true);
+    EXPECT_EQ(irregular(improve_quad_valences(turned)), 12u);
+    QuadValenceOptions o;
+    o.max_crease_deg = 180.0;
+    const PolyMesh out = improve_quad_valences(turned, o);
+    EXPECT_EQ(irregular(out), 8u);
     expect_closed_manifold(out, 2);
 }
 

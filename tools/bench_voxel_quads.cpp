@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
         else if (key == "fix") o.fix_connectivity = value != "0";
         else if (key == "collapse") o.valence.diagonal_collapses = value != "0";
         else if (key == "rotate") o.valence.edge_rotations = value != "0";
+        else if (key == "fold") o.valence.max_fold_deg = std::atof(value.c_str());
+        else if (key == "crease") o.valence.max_crease_deg = std::atof(value.c_str());
         else if (key == "turn") o.valence.max_normal_turn_deg = std::atof(value.c_str());
         else if (key == "features") o.keep_features = value != "0";
         else if (key == "fangle") o.feature_angle_deg = std::atof(value.c_str());
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
                 d.max / o.voxel_size, d.mean / o.voxel_size, vertex_max / o.voxel_size, seconds, st.unsnapped_vertices,
                 st.diagonal_collapses, st.edge_rotations, st.feature_vertices, st.connectivity_fix_undone ? " UNDONE" : "");
     if (std::getenv("RQ_WORST")) {
+        std::printf("  farthest from the surface: (%.4f %.4f %.4f)\n", d.worst.x(), d.worst.y(), d.worst.z());
         // The five sharpest corners: where, at which valence, how far their vertex moved off the surface.
         std::vector<size_t> valence(mesh.vertex_count(), 0);
         for (size_t f = 0; f < mesh.face_count(); ++f)

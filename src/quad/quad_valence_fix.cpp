@@ -24,8 +24,9 @@ int irregularity(size_t valence) {
 // so a vertex has as many edges as faces), and where each input vertex went.
 class EditableQuads {
 public:
-    EditableQuads(const PolyMesh& mesh, double max_normal_turn_deg)
-        : cos_max_turn_(std::cos(max_normal_turn_deg * 3.14159265358979323846 / 180.0)) {
+    EditableQuads(const PolyMesh& mesh, double max_normal_turn_deg, double max_fold_deg, double max_crease_deg)
+        : cos_max_turn_(std::cos(max_normal_turn_deg * 3.14159265358979323846 / 180.0)),
+          cos_max_fold_(std::cos(max_fold_deg * 3.14159265358979323846 / 180.0)) {
         const size_t nv = mesh.vertex_count();
         pos_ = mesh.positions;
         weight_.assign(nv, 1.0);
@@ -47,6 +48,16 @@ public:
             faces_.push_back(q);
         }
         alive_.assign(faces_.size(), 1);
+        // Creases, at the input positions: the faces around a vertex whose normals part by more than the
+        // limit (on a sharp edge of the surface, where collapses and rotations would pull quads across it).
+        const double cos_crease = std::cos(max_crease_deg * 3.14159265358979323846 / 180.0);
+        on_crease_.assign(nv, 0);
+        for (uint32_t v = 0; v < nv; ++v)
+            for (size_t i = 0; i < around_[v].size() && !on_crease_[v]; ++i)
+                for (size_t j = i + 1; j < around_[v].size() && !on_crease_[v]; ++j) {
+                    const Vec3 a = normal_of(corners(faces_[around_[v][i]])), b = normal_of(corners(faces_[around_[v][j]]));
+                    on_crease_[v] = a.dot(b) < cos_crease * a.norm() * b.norm();
+                }
         for (const auto& [k, uses] : directed) {
             const uint32_t a = uint32_t(k >> 32), b = uint32_t(k & 0xffffffffu);
             const auto twin = directed.find(key(b, a));
@@ -76,6 +87,8 @@ public:
         const int gain = irregularity(va) + irregularity(vb) + irregularity(vc) + irregularity(vd) -
                          irregularity(va + vc - 2) - irregularity(vb - 1) - irregularity(vd - 1);
         if (gain <= 0 || vb < 4 || vd < 4) return 0;
+        for (uint32_t v : q)
+            if (on_crease_[v]) return 0;
         // Another face holding both would lose a corner; a neighbour of both besides b and d would get an edge
         // of four faces; an edge a-c would become a loop.
         for (uint32_t g : around_[a])
@@ -95,7 +108,8 @@ public:
                     const uint32_t w = faces_[g][size_t(k)];
                     after[size_t(k)] = w == a || w == c ? m : pos_[w];
                 }
-                if (!acceptable(after, normal_of(corners(faces_[g])))) return 0;
+                const std::array<Vec3, 4> before = corners(faces_[g]);
+                if (!acceptable(after, normal_of(before), std::min(cos_max_fold_, flatness(before)))) return 0;
             }
         return gain;
     }
@@ -149,11 +163,14 @@ public:
         const int gain = irregularity(vx) + irregularity(vy) + irregularity(vu) + irregularity(vw) - irregularity(vx - 1) -
                          irregularity(vy - 1) - irregularity(vu + 1) - irregularity(vw + 1);
         if (gain <= 0 || vx < 4 || vy < 4) return 0;
+        for (uint32_t v : h)
+            if (on_crease_[v]) return 0;
         const std::vector<uint32_t> nu = neighbours(u);
         if (std::binary_search(nu.begin(), nu.end(), w)) return 0;  // that edge exists already
         const Vec3 reference = normal_of(corners(faces_[f])) + normal_of(corners(faces_[twin]));
+        const double fold = std::min({cos_max_fold_, flatness(corners(faces_[f])), flatness(corners(faces_[twin]))});
         for (const Quad& g : rotated(h, shift))
-            if (!acceptable(corners(g), reference)) return 0;
+            if (!acceptable(corners(g), reference, fold)) return 0;
         return gain;
     }
 
@@ -220,8 +237,22 @@ private:
         return n;
     }
 
-    // Convex (every corner turns the way of the quad's normal) and facing within the allowed turn of `reference`.
-    bool acceptable(const std::array<Vec3, 4>& p, const Vec3& reference) const {
+    // The cosine of the largest angle between a corner's plane (the triangle of it and its two neighbours)
+    // and the quad's normal: 1 for a flat quad, small for one folded over a crease.
+    static double flatness(const std::array<Vec3, 4>& p) {
+        const Vec3 n = normal_of(p).normalized();
+        double worst = 1.0;
+        for (int k = 0; k < 4; ++k) {
+            const Vec3 turn = (p[size_t(k)] - p[size_t((k + 3) % 4)]).cross(p[size_t((k + 1) % 4)] - p[size_t(k)]);
+            const double len = turn.norm();
+            worst = std::min(worst, len > 0.0 ? turn.dot(n) / len : -1.0);
+        }
+        return worst;
+    }
+
+    // Convex (every corner turns the way of the quad's normal), facing within the allowed turn of `reference`,
+    // and no more folded than `min_flatness` allows.
+    bool acceptable(const std::array<Vec3, 4>& p, const Vec3& reference, double min_flatness) const {
         const Vec3 n = normal_of(p);
         const double ln = n.norm(), lr = reference.norm();
         if (!(ln > 0.0) || !(lr > 0.0) || n.dot(reference) < cos_max_turn_ * ln * lr) return false;
@@ -229,10 +260,11 @@ private:
             const Vec3 turn = (p[size_t(k)] - p[size_t((k + 3) % 4)]).cross(p[size_t((k + 1) % 4)] - p[size_t(k)]);
             if (!(turn.dot(n) > 0.0)) return false;
         }
-        return true;
+        return flatness(p) >= min_flatness;
     }
 
-    double cos_max_turn_;
+    double cos_max_turn_, cos_max_fold_;
+    std::vector<uint8_t> on_crease_;  // vertices whose faces' normals disagree by more than max_crease_deg
     std::vector<Vec3> pos_;
     std::vector<double> weight_;
     std::vector<uint32_t> merged_into_;
@@ -245,10 +277,13 @@ private:
 
 PolyMesh improve_quad_valences(const PolyMesh& mesh, const QuadValenceOptions& options, std::vector<uint32_t>* vertex_of,
                                QuadValenceStats* stats_out) {
+    if (!(options.max_fold_deg >= 0.0 && options.max_fold_deg <= 180.0))
+        throw InputError("improve_quad_valences: QuadValenceOptions::max_fold_deg must be in [0, 180], got " +
+                         std::to_string(options.max_fold_deg));
     if (!(options.max_normal_turn_deg >= 0.0 && options.max_normal_turn_deg <= 180.0))
         throw InputError("improve_quad_valences: QuadValenceOptions::max_normal_turn_deg must be in [0, 180], got " +
                          std::to_string(options.max_normal_turn_deg));
-    EditableQuads m(mesh, options.max_normal_turn_deg);
+    EditableQuads m(mesh, options.max_normal_turn_deg, options.max_fold_deg, options.max_crease_deg);
     QuadValenceStats st;
     st.irregular_before = m.irregular_vertices();
     // Candidates: (gain, kind, face, corner, shift); kind 0 = collapse, 1 = rotation. Best gain first, then a

@@ -241,34 +241,38 @@ void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& 
             found[v].along = free_direction;
         }
     });
+    // Corners first, then edges against the corners' new places (an edge vertex beside a corner must not
+    // line up with it in a quad).
     std::vector<Vec3> next = p;
     constraint.assign(p.size(), FeatureConstraint{});
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t v = r.begin(); v != r.end(); ++v) {
-            if (found[v].planes < 2) continue;
-            const Vec3 x = candidate[v];
-            // One vertex per piece of edge, one per corner: a neighbour with a candidate of as many planes
-            // that is nearer to this place takes it.
-            bool nearest = true;
-            for (uint32_t w : neighbours[v])
-                nearest &= found[w].planes < found[v].planes || (x - p[v]).norm() < (x - p[w]).norm();
-            if (!nearest) continue;
-            // Not where it would flatten or fold a corner of its quads (an edge running across them diagonally).
-            bool shapely = true;
-            for (uint32_t f : faces_around[v]) {
-                const uint32_t* q = mesh.face(f);
-                for (int c = 0; c < 4 && shapely; ++c) {
-                    auto at_ = [&](int k) { return q[k] == v ? x : p[q[k]]; };
-                    const Vec3 u = (at_((c + 3) % 4) - at_(c)).normalized(), w = (at_((c + 1) % 4) - at_(c)).normalized();
-                    shapely = found[v].planes == 3 ? u.dot(w) > cos_widest_corner && u.dot(w) < cos_narrowest_corner
-                                                   : u.dot(w) > cos_widest && u.dot(w) < cos_narrowest;
+    for (const int planes : {3, 2}) {
+        const std::vector<Vec3> current = next;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t v = r.begin(); v != r.end(); ++v) {
+                if (found[v].planes != planes) continue;
+                const Vec3 x = candidate[v];
+                // One vertex per piece of edge, one per corner: a neighbour with a candidate of as many planes
+                // that is nearer to this place takes it.
+                bool nearest = true;
+                for (uint32_t w : neighbours[v]) nearest &= found[w].planes < planes || (x - p[v]).norm() < (x - p[w]).norm();
+                if (!nearest) continue;
+                // Not where it would flatten or fold a corner of its quads (an edge running across them diagonally).
+                bool shapely = true;
+                for (uint32_t f : faces_around[v]) {
+                    const uint32_t* q = mesh.face(f);
+                    for (int c = 0; c < 4 && shapely; ++c) {
+                        auto at_ = [&](int k) { return q[k] == v ? x : current[q[k]]; };
+                        const Vec3 u = (at_((c + 3) % 4) - at_(c)).normalized(), w = (at_((c + 1) % 4) - at_(c)).normalized();
+                        shapely = planes == 3 ? u.dot(w) > cos_widest_corner && u.dot(w) < cos_narrowest_corner
+                                              : u.dot(w) > cos_widest && u.dot(w) < cos_narrowest;
+                    }
                 }
+                if (!shapely) continue;
+                next[v] = x;
+                constraint[v] = found[v];
             }
-            if (!shapely) continue;
-            next[v] = x;
-            constraint[v] = found[v];
-        }
-    });
+        });
+    }
     mesh.positions.swap(next);
 }
 

@@ -29,6 +29,12 @@ struct QuadValenceOptions {
     // A quad made by an operation must have every corner turning the same way as the quad's normal, and that
     // normal within this angle of the normal of the faces it replaces (degrees).
     double max_normal_turn_deg = 45.0;
+    // ... and no corner's plane more than this angle from that normal, unless a quad it replaces was folded
+    // more (then no more than that): quads folded over a crease of the surface cut it.
+    double max_fold_deg = 45.0;
+    // Vertices whose faces' normals (at the input positions) part by more than this are left alone: on a
+    // crease of the surface, collapses and rotations pull quads across it. 180 = no limit.
+    double max_crease_deg = 60.0;
 };
 
 struct QuadValenceStats {
