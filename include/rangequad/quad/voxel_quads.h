@@ -62,8 +62,8 @@ struct VoxelQuadOptions {
     // Vertices beside a sharp edge or corner of the surface (normals more than feature_angle_deg apart
     // around them) onto it in the last rounds, where the source has a distance. Off by default: on CAD parts
     // it brings the mean distance to the surface down 1.2-4x, but the edges run diagonally across the
-    // grid's quads, so the quads along them get worse corners (1-4 % fewer corners in [70, 110] degrees),
-    // and it costs six distances per sample (about a second on a mesh source of 3000 quads).
+    // grid's quads, so the quads along them get worse corners (up to 5 % fewer corners in [70, 110]
+    // degrees), and it costs six distances per sample (about 2 s on a mesh source of 3000 quads).
     bool keep_features = false;
     double feature_angle_deg = 45.0;
     // Fewer irregular vertices before the smoothing: diagonal collapses and edge rotations (quad_valence_fix.h)
