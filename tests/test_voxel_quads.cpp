@@ -121,20 +121,23 @@ TEST(VoxelQuads, InsideFromRangeImagesAlone) {
 
 TEST(VoxelQuads, SameMeshWithOneAndTwoThreads) {
     CsgSource src(make_difference({make_box(Vec3(2, 2, 2)), make_sphere(1.2)}), "box minus sphere");
-    VoxelQuadOptions o;
-    o.voxel_size = 0.1;
-    PolyMesh one, two;
-    {
-        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-        one = voxel_quad_mesh(RangeImageSet{}, &src, o);
+    for (const bool features : {false, true}) {
+        VoxelQuadOptions o;
+        o.voxel_size = 0.1;
+        o.keep_features = features;
+        PolyMesh one, two;
+        {
+            tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+            one = voxel_quad_mesh(RangeImageSet{}, &src, o);
+        }
+        {
+            tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+            two = voxel_quad_mesh(RangeImageSet{}, &src, o);
+        }
+        EXPECT_EQ(one.face_vertices, two.face_vertices);
+        ASSERT_EQ(one.positions.size(), two.positions.size());
+        for (size_t v = 0; v < one.positions.size(); ++v) EXPECT_EQ(one.positions[v], two.positions[v]);
     }
-    {
-        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-        two = voxel_quad_mesh(RangeImageSet{}, &src, o);
-    }
-    EXPECT_EQ(one.face_vertices, two.face_vertices);
-    ASSERT_EQ(one.positions.size(), two.positions.size());
-    for (size_t v = 0; v < one.positions.size(); ++v) EXPECT_EQ(one.positions[v], two.positions[v]);
 }
 
 TEST(VoxelQuads, RefusesBadOptions) {

@@ -1,8 +1,10 @@
 // Benchmark (not a test): the quality of voxel quads on one input at a given voxel size, without the
 // range-image rendering `rangequad mesh` does first (so only for sources with a distance). Prints one line:
 // validity, genus, corner angles, valence histogram, distance to the surface, time.
-// Usage: rangequad_bench_voxel_quads INPUT VOXEL_SIZE [rounds=N] [relax=laplacian|square] [fix=0|1]
-//        [features=0|1] [write=OUT.obj] [eval=MESH.obj]
+// Usage: rangequad_bench_voxel_quads INPUT VOXEL_SIZE [rounds=N] [relax=laplacian|square] [step=F] [lap=W]
+//        [fix=0|1] [collapse=0|1] [rotate=0|1] [turn=DEG] [fold=DEG] [crease=DEG] [features=0|1] [fangle=DEG]
+//        [write=OUT.obj] [eval=MESH.obj] [worst=1]
+// Distances are printed in units of VOXEL_SIZE (pass the quad size with eval= to get them in quad sizes).
 // eval= measures a mesh made elsewhere (such as by an older build) against INPUT instead of meshing.
 #include <algorithm>
 #include <chrono>
@@ -28,6 +30,7 @@ int main(int argc, char** argv) {
     VoxelQuadOptions o;
     o.voxel_size = std::atof(argv[2]);
     std::string write_path, eval_path;
+    bool show_worst = false;
     for (int a = 3; a < argc; ++a) {
         const std::string arg = argv[a];
         const size_t eq = arg.find('=');
@@ -45,6 +48,7 @@ int main(int argc, char** argv) {
         else if (key == "features") o.keep_features = value != "0";
         else if (key == "fangle") o.feature_angle_deg = std::atof(value.c_str());
         else if (key == "write") write_path = value;
+        else if (key == "worst") show_worst = value != "0";
         else if (key == "eval") eval_path = value;
         else {
             std::fprintf(stderr, "unknown option %s\n", arg.c_str());
@@ -68,7 +72,7 @@ int main(int argc, char** argv) {
                 100.0 * r.good_corner_fraction, r.quad_corner_angles_deg.min, r.quad_corner_angles_deg.max, valence.c_str(),
                 d.max / o.voxel_size, d.mean / o.voxel_size, vertex_max / o.voxel_size, seconds, st.unsnapped_vertices,
                 st.diagonal_collapses, st.edge_rotations, st.feature_vertices, st.connectivity_fix_undone ? " UNDONE" : "");
-    if (std::getenv("RQ_WORST")) {
+    if (show_worst) {
         std::printf("  farthest from the surface: (%.4f %.4f %.4f)\n", d.worst.x(), d.worst.y(), d.worst.z());
         // The five sharpest corners: where, at which valence, how far their vertex moved off the surface.
         std::vector<size_t> valence(mesh.vertex_count(), 0);
