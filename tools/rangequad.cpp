@@ -217,7 +217,7 @@ struct QuadTarget {
 };
 
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
-                                  const QuadTarget* auto_resolution = nullptr) {
+                                  const QuadTarget* auto_resolution = nullptr, size_t* mesh_components = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
@@ -234,6 +234,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     lo.repair.open = a.open;
     lo.repair.winding.resolution = a.resolution.value_or(AcquisitionOptions{}.resolution);  // one voxel per pixel
     LoadedScene scene = load_scene(a.input, lo);
+    if (mesh_components) *mesh_components = scene.mesh_components;
     AcquisitionOptions ao;
     if (scene.acquisition.views) ao.views = *scene.acquisition.views;
     if (scene.acquisition.resolution) ao.resolution = *scene.acquisition.resolution;
@@ -497,15 +498,20 @@ int run_mesh(const MeshArgs& a) {
         throw InputError(a.output + ": the output must end in .obj, .ply or .msh");
     require_output_folder(a.output);
     if (!a.stats.empty()) require_output_folder(a.stats);
+    if (a.in.open && parse_mesh_method(a.method) == MeshMethod::Voxel)
+        throw InputError("--method voxel with --open: voxel quads bound closed solids only; an open surface is "
+                         "meshed by the parametrization (--method auto or param)");
     const auto start = std::chrono::steady_clock::now();
     InputArgs in = a.in;
     std::unique_ptr<SceneSource> source;
     const QuadTarget target{a.quad_size, a.quads};
-    const RangeImageSet set = obtain_range_images(in, &source, &target);
+    size_t mesh_components = 0;
+    const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.quads.write_uv = a.uv;
     o.repair = !a.no_repair;
+    o.check.require_closed = !a.in.open;  // an open surface keeps its boundary loops
     if (!a.atlas.field_file.empty()) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
@@ -526,10 +532,10 @@ int run_mesh(const MeshArgs& a) {
         }
         if (r.method_used == MeshMethod::Voxel) {
             if (!r.fallback_reason.empty()) std::printf("fallback: %s: voxel quads instead\n", r.fallback_reason.c_str());
-            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels filled to join parts touching along an edge, %zu specks dropped, %zu points split, "
+            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels joining the pieces of thin parts, %zu voxels filled to join parts touching along an edge, %zu specks dropped, %zu points split, "
                         "inside from %s, %zu vertices kept off the surface where faces crossed\n",
                         r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2], r.voxel.voxel_size, r.voxel.faces,
-                        r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
+                        r.voxel.thin_voxels, r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
             std::printf("voxel quads: %zu diagonal collapses, %zu edge rotations toward valence 4%s", r.voxel.diagonal_collapses, r.voxel.edge_rotations,
                         r.voxel.connectivity_fix_undone ? " (undone: faces crossed)" : "");
             if (a.voxel_features) std::printf(", %zu vertices on sharp edges or corners", r.voxel.feature_vertices);
@@ -539,6 +545,11 @@ int run_mesh(const MeshArgs& a) {
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
                     rep.irregular_vertices, rep.boundary_loops, 100.0 * rep.good_corner_fraction);
         std::printf("check: %s\n", validity_summary(rep).c_str());
+        if (mesh_components > 0 && mesh_components != rep.components.size() && !a.in.open)
+            std::printf("parts: the input's %zu pieces of triangles (connected by shared vertices) make %zu closed "
+                        "parts: pieces that touch or overlap are one solid, and so are pieces closer than the "
+                        "resolution can tell (bounds of each part in --stats, \"components\")\n",
+                        mesh_components, rep.components.size());
     }
     if (a.verbose) {
         if (r.param && !a.no_repair) std::printf("repair: %s\n", repair_summary(r.param->repair).c_str());
@@ -594,7 +605,7 @@ int run_mesh(const MeshArgs& a) {
         }
         if (r.method_used == MeshMethod::Voxel) {
             j["voxel"] = {{"grid", {r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2]}}, {"faces", r.voxel.faces},
-                          {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"split_vertices", r.voxel.split_vertices},
+                          {"thin_voxels", r.voxel.thin_voxels}, {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"filled_bubbles", r.voxel.filled_bubbles}, {"split_vertices", r.voxel.split_vertices},
                           {"inside_from_distance", r.voxel.inside_from_distance}, {"diagonal_collapses", r.voxel.diagonal_collapses},
                           {"edge_rotations", r.voxel.edge_rotations}, {"connectivity_fix_undone", r.voxel.connectivity_fix_undone},
                           {"feature_vertices", r.voxel.feature_vertices}};
@@ -613,6 +624,13 @@ int run_mesh(const MeshArgs& a) {
         nlohmann::json genus = nlohmann::json::array();
         for (const auto& c : rep.components) genus.push_back(c.genus);
         j["genus"] = genus;
+        nlohmann::json components = nlohmann::json::array();
+        for (const auto& c : rep.components)
+            components.push_back({{"faces", c.faces}, {"genus", c.genus}, {"closed", c.closed},
+                                  {"bounds", {{c.bounds.min().x(), c.bounds.min().y(), c.bounds.min().z()},
+                                              {c.bounds.max().x(), c.bounds.max().y(), c.bounds.max().z()}}}});
+        j["components"] = components;
+        if (mesh_components > 0) j["input_mesh_pieces"] = mesh_components;
         j["good_corner_fraction"] = rep.good_corner_fraction;
         j["self_intersecting_pairs"] = rep.self_intersecting_pairs;
         j["repair"] = r.param && !a.no_repair ? repair_json(r.param->repair) : nlohmann::json(nullptr);
@@ -937,6 +955,9 @@ int main(int argc, char** argv) {
     } catch (const IoError& e) {
         std::fprintf(stderr, "rangequad: error: %s\n", e.what());
         return 2;
+    } catch (const SolverError& e) {
+        std::fprintf(stderr, "rangequad: error: %s\n", e.what());
+        return 1;
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "rangequad: internal error: out of memory\n");
         return 1;

@@ -40,11 +40,16 @@ const char* to_string(MeshMethod m) {
 QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options,
                           MeshMethod method) {
     QuadMeshResult out;
+    // An open surface is meant (boundaries allowed): voxel quads would close it into a solid.
+    const bool open_surface = !options.check.require_closed;
+    if (open_surface && method == MeshMethod::Voxel)
+        throw InputError("voxel quads bound closed solids only: an open surface (--open) is meshed by the "
+                         "parametrization (--method auto or param)");
     if (method != MeshMethod::Voxel) {
         try {
             out.param = mesh_range_images(set, surface, options);
             out.quad_size = out.param->parametrized.param.quad_size;
-            if (out.param->report.validity.valid || method == MeshMethod::Parametrization) {
+            if (out.param->report.validity.valid || method == MeshMethod::Parametrization || open_surface) {
                 out.mesh = out.param->quads.mesh;
                 out.report = out.param->report;
                 out.method_used = MeshMethod::Parametrization;
@@ -54,6 +59,9 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
             out.fallback_reason = "the parametrization's quads are not valid (" + validity_summary(out.param->report) + ")";
         } catch (const SolverError& e) {
             if (method == MeshMethod::Parametrization) throw;
+            if (open_surface)
+                throw SolverError(std::string(e.what()) + "; an open surface has no voxel-quad fallback (voxel quads "
+                                  "bound closed solids only)");
             out.fallback_reason = std::string("the parametrization failed (") + e.what() + ")";
         }
     }
@@ -71,7 +79,14 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
     VoxelQuadOptions vo = options.voxel;
     vo.voxel_size = kVoxelPerQuadSize * out.quad_size;
     vo.snap_to_surface = options.quads.snap_to_surface;
-    out.mesh = voxel_quad_mesh(set, surface, vo, &out.voxel);
+    try {
+        out.mesh = voxel_quad_mesh(set, surface, vo, &out.voxel);
+    } catch (const InputError& e) {
+        if (out.fallback_reason.empty()) throw;
+        // Range images that bound no solid (one scan, a terrain): say what to do.
+        throw InputError(std::string(e.what()) + "; the fallback was needed because " + out.fallback_reason +
+                         ": if the surface is meant to stay open (a single scan, a terrain), use --open");
+    }
     out.method_used = MeshMethod::Voxel;
     out.seconds_voxel = seconds_since(t);
     if (options.progress) options.progress("check");

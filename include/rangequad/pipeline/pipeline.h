@@ -4,6 +4,8 @@
 #include <functional>
 #include <string>
 
+#include "rangequad/acquire/range_image_decimation.h"
+#include "rangequad/acquire/scan_smoothing.h"
 #include "rangequad/atlas/atlas.h"
 #include "rangequad/core/range_image.h"
 #include "rangequad/field/atlas_field.h"
@@ -20,6 +22,13 @@ namespace rangequad {
 constexpr double kDefaultTargetQuads = 3000.0;
 
 struct PipelineOptions {
+    // Range images without normals (scans) whose noise is large against their pixel spacing are smoothed by
+    // local plane fits before the atlas (scan_smoothing.h); exact ones are left alone.
+    bool smooth_scans = true;
+    ScanSmoothingOptions scan_smoothing;
+    // Range images with far more pixels per quad edge than needed are thinned (range_image_decimation.h).
+    bool decimate = true;
+    DecimationOptions decimation;
     AtlasOptions atlas;
     AtlasFieldOptions field;
     ParamOptions param;
@@ -45,6 +54,8 @@ struct StageSeconds {
 };
 
 struct ParametrizedAtlas {
+    ScanSmoothingReport scan_smoothing;  // per view: the plane radius (0: had normals)
+    DecimationReport decimation;         // per view: the factor (1: kept); empty when not looked at
     Atlas atlas;
     AtlasField field;
     Parametrization param;
