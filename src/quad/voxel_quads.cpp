@@ -10,11 +10,13 @@
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "rangequad/core/error.h"
 #include "rangequad/core/union_find.h"
+#include "rangequad/quad/quad_valence_fix.h"
 #include "rangequad/quad/self_intersections.h"
 
 namespace rangequad {
@@ -187,6 +189,274 @@ size_t join_thin_parts(const Grid& g, const SceneSource& surface, std::vector<ui
             }
     }
     return made;
+}
+
+// Where the feature snapping put a vertex: free (0 planes), on an edge (2: it may slide along `along`) or on a
+// corner (3: it stays).
+struct FeatureConstraint {
+    uint8_t planes = 0;
+    Vec3 along = Vec3::Zero();
+};
+
+// One round of relaxation: every vertex moves relaxation_step of the way toward its target, along the
+// surface only (the component along the vertex normal is removed: smoothing must not shrink the solid).
+void relax_along_surface(const PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& neighbours, VoxelRelaxation kind,
+                         double step_fraction, double laplacian_weight, const std::vector<FeatureConstraint>& features,
+                         std::vector<Vec3>& next) {
+    const std::vector<Vec3>& p = mesh.positions;
+    const size_t nv = p.size(), nf = mesh.face_count();
+    std::vector<Vec3> normal(nv, Vec3::Zero());
+    // The square fitted to each quad, corner by corner (SquareFit only).
+    std::vector<std::array<Vec3, 4>> square(kind == VoxelRelaxation::SquareFit ? nf : 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, square.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t f = r.begin(); f != r.end(); ++f) {
+            const uint32_t* q = mesh.face(f);
+            Vec3 n = (p[q[2]] - p[q[0]]).cross(p[q[3]] - p[q[1]]);
+            const Vec3 c = 0.25 * (p[q[0]] + p[q[1]] + p[q[2]] + p[q[3]]);
+            const double len = n.norm();
+            if (!(len > 0.0)) {
+                for (int k = 0; k < 4; ++k) square[f][size_t(k)] = p[q[k]];
+                continue;
+            }
+            n /= len;
+            // Corner k of a counter-clockwise square is corner 0 turned by k quarter turns about n: the best
+            // fit's corner-0 offset is the mean of the offsets turned back by k quarter turns.
+            auto flat = [&](int k) {
+                const Vec3 z = p[q[k]] - c;
+                return Vec3(z - n * n.dot(z));
+            };
+            const Vec3 u = 0.25 * (flat(0) + flat(1).cross(n) - flat(2) + n.cross(flat(3)));
+            const Vec3 v = n.cross(u);
+            square[f] = {c + u, c + v, c - u, c - v};
+        }
+    });
+    std::vector<Vec3> fitted(square.empty() ? 0 : nv, Vec3::Zero());
+    std::vector<int> fits(fitted.size(), 0);
+    for (size_t f = 0; f < nf; ++f) {
+        const uint32_t* q = mesh.face(f);
+        const Vec3 n = (p[q[2]] - p[q[0]]).cross(p[q[3]] - p[q[1]]);
+        for (int c = 0; c < 4; ++c) {
+            normal[q[c]] += n;
+            if (!square.empty()) fitted[q[c]] += square[f][size_t(c)], ++fits[q[c]];
+        }
+    }
+    next.resize(nv);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            Vec3 target = Vec3::Zero();
+            for (uint32_t w : neighbours[v]) target += p[w];
+            target /= double(neighbours[v].size());
+            if (!square.empty() && fits[v] > 0) target = (1.0 - laplacian_weight) * fitted[v] / double(fits[v]) + laplacian_weight * target;
+            Vec3 step = step_fraction * (target - p[v]);
+            const double len = normal[v].norm();
+            if (len > 0.0) {
+                const Vec3 n = normal[v] / len;
+                step -= n * n.dot(step);
+            }
+            if (!features.empty() && features[v].planes >= 2)
+                step = features[v].planes == 3 ? Vec3::Zero() : Vec3(features[v].along * features[v].along.dot(step));
+            next[v] = p[v] + step;
+        }
+    });
+}
+
+constexpr int kFeatureRounds = 6;
+
+// Every vertex onto the surface (where the source has a closest point); nothing without a surface.
+void project_onto(const SceneSource* surface, std::vector<Vec3>& p) {
+    if (!surface) return;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            const Vec3 q = surface->closest_point(p[v]);
+            if (q.allFinite()) p[v] = q;
+        }
+    });
+}
+
+// Vertices near a sharp edge or corner of the surface onto it. The surface's normals at the closest points of
+// the vertex and of its edges' midpoints and faces' centres tell planes apart (more than feature_angle_deg
+// between two of them); the point nearest the vertex that is on all of them (the least-squares meeting point
+// of their tangent planes, as in dual contouring) is taken when it is on the surface, within half a voxel
+// and nearer this vertex than any neighbour (one vertex per piece of edge).
+void snap_to_features(PolyMesh& mesh, const std::vector<std::vector<uint32_t>>& neighbours,
+                      const std::vector<std::vector<uint32_t>>& faces_around, const SceneSource& surface, double h,
+                      double feature_angle_deg, std::vector<FeatureConstraint>& constraint) {
+    const std::vector<Vec3>& p = mesh.positions;
+    const double cos_feature = std::cos(feature_angle_deg * 3.14159265358979323846 / 180.0), e = 1e-3 * h;
+    // Corners of the quads a snap may make: within [30, 150] degrees on an edge; a corner of the surface is
+    // one point worth more (its vertex often has four quads, not three), within [10, 170].
+    auto cos_deg = [](double d) { return std::cos(d * 3.14159265358979323846 / 180.0); };
+    const double cos_widest = cos_deg(150.0), cos_narrowest = cos_deg(30.0), cos_widest_corner = cos_deg(170.0), cos_narrowest_corner = cos_deg(10.0);
+    auto normal_at = [&](const Vec3& q) {
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 d = Vec3::Zero();
+            d[a] = e;
+            g[a] = surface.signed_distance(q + d) - surface.signed_distance(q - d);
+        }
+        const double len = g.norm();
+        return len > 0.0 ? Vec3(g / len) : Vec3(Vec3::Zero());
+    };
+    // First every vertex's candidate place, then which candidates are taken (each decision reads the others'
+    // candidates only, so the result does not depend on the order).
+    std::vector<Vec3> candidate = p;
+    std::vector<FeatureConstraint> found(p.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+        std::vector<Vec3> at, normal;
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            at.assign(1, p[v]);
+            for (uint32_t w : neighbours[v]) at.push_back(surface.closest_point(0.5 * (p[v] + p[w])));
+            for (uint32_t f : faces_around[v]) {
+                const uint32_t* q = mesh.face(f);
+                at.push_back(surface.closest_point(0.25 * (p[q[0]] + p[q[1]] + p[q[2]] + p[q[3]])));
+            }
+            normal.clear();
+            bool feature = false;
+            for (const Vec3& q : at) {
+                normal.push_back(normal_at(q));
+                for (size_t i = 0; i + 1 < normal.size(); ++i) feature |= normal[i].dot(normal.back()) < cos_feature;
+            }
+            if (!feature) continue;
+            Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+            Vec3 b = Vec3::Zero();
+            for (size_t i = 0; i < at.size(); ++i) {
+                if (!at[i].allFinite() || normal[i].isZero()) continue;
+                const Eigen::Matrix3d nn = normal[i] * normal[i].transpose();
+                a += nn;
+                b += nn * (at[i] - p[v]);
+            }
+            // Least squares about the vertex: directions the planes do not fix (along the edge) keep its place.
+            const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(a);
+            Vec3 x = p[v];
+            const double largest = eig.eigenvalues()[2];
+            int rank = 0;
+            Vec3 free_direction = Vec3::Zero();
+            for (int k = 0; k < 3; ++k) {
+                const double l = eig.eigenvalues()[k];
+                if (!(l > 0.02 * largest)) {
+                    free_direction = eig.eigenvectors().col(k);
+                    continue;
+                }
+                ++rank;
+                const Vec3 u = eig.eigenvectors().col(k);
+                x += u * (u.dot(b) / l);
+            }
+            // A corner is one point: the nearest vertex takes it from up to a voxel away.
+            if (rank < 2 || (x - p[v]).norm() > (rank == 3 ? 1.0 : 0.5) * h || std::abs(surface.signed_distance(x)) > 0.02 * h) continue;
+            candidate[v] = x;
+            found[v].planes = uint8_t(rank);
+            found[v].along = free_direction;
+        }
+    });
+    // Corners first, then edges against the corners' new places (an edge vertex beside a corner must not
+    // line up with it in a quad).
+    std::vector<Vec3> next = p;
+    constraint.assign(p.size(), FeatureConstraint{});
+    for (const int planes : {3, 2}) {
+        const std::vector<Vec3> current = next;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t v = r.begin(); v != r.end(); ++v) {
+                if (found[v].planes != planes) continue;
+                const Vec3 x = candidate[v];
+                // One vertex per piece of edge, one per corner: a neighbour with a candidate of as many planes
+                // that is nearer to this place takes it.
+                bool nearest = true;
+                for (uint32_t w : neighbours[v]) nearest &= found[w].planes < planes || (x - p[v]).norm() < (x - p[w]).norm();
+                if (!nearest) continue;
+                // Not where it would flatten or fold a corner of its quads (an edge running across them diagonally).
+                bool shapely = true;
+                for (uint32_t f : faces_around[v]) {
+                    const uint32_t* q = mesh.face(f);
+                    for (int c = 0; c < 4 && shapely; ++c) {
+                        auto at_ = [&](int k) { return q[k] == v ? x : current[q[k]]; };
+                        const Vec3 u = (at_((c + 3) % 4) - at_(c)).normalized(), w = (at_((c + 1) % 4) - at_(c)).normalized();
+                        shapely = planes == 3 ? u.dot(w) > cos_widest_corner && u.dot(w) < cos_narrowest_corner
+                                              : u.dot(w) > cos_widest && u.dot(w) < cos_narrowest;
+                    }
+                }
+                if (!shapely) continue;
+                next[v] = x;
+                constraint[v] = found[v];
+            }
+        });
+    }
+    mesh.positions.swap(next);
+}
+
+// Relaxation rounds, each followed by the move onto the surface; then where the moves made faces cross
+// (closest points of neighbours collapsing onto a sharp edge, thin walls), the vertices of the faces involved
+// go back to their surface-nets places `nets`, which lie in their own cells. Surface nets can still cross
+// where the distance varies wildly between neighbouring voxels (a part one voxel thick); there the vertices
+// go back further, to `mid`, the means of their faces' centres (the staircase smoothed once). False if faces
+// still cross after that (never for the staircase connectivity, whose places do not cross; true when
+// untangling is off).
+bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const std::vector<Vec3>& mid, const SceneSource* surface,
+                         const VoxelQuadOptions& options, size_t& unsnapped, size_t* feature_vertices) {
+    if (options.smoothing_rounds > 0) {
+        std::vector<std::vector<uint32_t>> neighbours(mesh.positions.size());
+        for (size_t f = 0; f < mesh.face_count(); ++f)
+            for (int c = 0; c < 4; ++c) {
+                const uint32_t a = mesh.face(f)[c], b = mesh.face(f)[(c + 1) % 4];
+                neighbours[a].push_back(b);
+                neighbours[b].push_back(a);
+            }
+        for (auto& n : neighbours) {
+            std::sort(n.begin(), n.end());
+            n.erase(std::unique(n.begin(), n.end()), n.end());
+        }
+        std::vector<std::vector<uint32_t>> faces_around(options.keep_features && surface ? mesh.positions.size() : 0);
+        for (size_t f = 0; f < mesh.face_count() && !faces_around.empty(); ++f)
+            for (int c = 0; c < 4; ++c) faces_around[mesh.face(f)[c]].push_back(uint32_t(f));
+        std::vector<FeatureConstraint> constraint;
+        for (int round = 0; round < options.smoothing_rounds; ++round) {
+            std::vector<Vec3> next;
+            relax_along_surface(mesh, neighbours, options.relaxation, options.relaxation_step, options.laplacian_weight, constraint, next);
+            project_onto(surface, next);
+            mesh.positions.swap(next);
+            // The last rounds only: the normals cost six distances per sample, and the edges need the
+            // neighbours settled first.
+            if (!faces_around.empty() && round >= options.smoothing_rounds - kFeatureRounds)
+                snap_to_features(mesh, neighbours, faces_around, *surface, options.voxel_size, options.feature_angle_deg, constraint);
+        }
+        if (feature_vertices) {
+            *feature_vertices = 0;
+            for (const FeatureConstraint& c : constraint) *feature_vertices += c.planes >= 2;
+        }
+    }
+    unsnapped = 0;
+    if (!options.untangle) return true;
+    std::vector<uint8_t> reverted(mesh.positions.size(), 0);
+    auto untangle_towards = [&](const std::vector<Vec3>& fallback) {
+        std::vector<uint8_t> moved(mesh.positions.size(), 0);
+        for (int round = 0; round < 10; ++round) {
+            const auto pairs = find_self_intersections(mesh);
+            if (pairs.empty()) return true;
+            for (const auto& [f, g] : pairs)
+                for (uint32_t face : {f, g})
+                    for (int c = 0; c < 4; ++c) {
+                        const uint32_t v = mesh.face(face)[c];
+                        if (round > 0 || !moved[v]) mesh.positions[v] = fallback[v];
+                        moved[v] = reverted[v] = 1;
+                    }
+            if (round > 0) {
+                // Their neighbours too: the crossing partner may be a face none of whose corners moved.
+                for (size_t f = 0; f < mesh.face_count(); ++f) {
+                    bool touches = false;
+                    for (int c = 0; c < 4; ++c) touches |= moved[mesh.face(f)[c]] != 0;
+                    if (touches)
+                        for (int c = 0; c < 4; ++c) {
+                            const uint32_t v = mesh.face(f)[c];
+                            mesh.positions[v] = fallback[v];
+                            reverted[v] = 1;
+                        }
+                }
+            }
+        }
+        return find_self_intersections(mesh).empty();
+    };
+    const bool clean = untangle_towards(nets) || untangle_towards(mid);
+    for (uint8_t r : reverted) unsnapped += r;
+    return clean;
 }
 
 }  // namespace
@@ -410,94 +680,33 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     for (size_t v = 0; v < mesh.positions.size(); ++v) mesh.positions[v] /= weight[v], mid[v] /= weight[v];
     const std::vector<Vec3> nets = mesh.positions;  // surface nets: each vertex inside its dual cell
 
-    // 5. Smoothing along the surface, then onto it.
+    // 5. Onto the surface; fewer irregular vertices (on a copy: the staircase connectivity is the one whose
+    // surface-nets places are known not to cross); smoothing along the surface, each round followed by the
+    // move onto it; untangling. If the changed connectivity leaves faces crossing, the staircase one is used.
     const bool snap = options.snap_to_surface && from_distance;
-    auto project = [&](std::vector<Vec3>& p) {
-        if (!snap) return;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t v = r.begin(); v != r.end(); ++v) {
-                const Vec3 q = surface->closest_point(p[v]);
-                if (q.allFinite()) p[v] = q;
-            }
-        });
-    };
-    project(mesh.positions);
-    if (options.smoothing_rounds > 0) {
-        std::vector<std::vector<uint32_t>> neighbours(mesh.positions.size());
-        for (size_t f = 0; f < mesh.face_count(); ++f)
-            for (int c = 0; c < 4; ++c) {
-                const uint32_t a = mesh.face(f)[c], b = mesh.face(f)[(c + 1) % 4];
-                neighbours[a].push_back(b);
-                neighbours[b].push_back(a);
-            }
-        for (auto& n : neighbours) {
-            std::sort(n.begin(), n.end());
-            n.erase(std::unique(n.begin(), n.end()), n.end());
-        }
-        for (int round = 0; round < options.smoothing_rounds; ++round) {
-            std::vector<Vec3> normal(mesh.positions.size(), Vec3::Zero());
-            for (size_t f = 0; f < mesh.face_count(); ++f) {
-                const uint32_t* q = mesh.face(f);
-                const Vec3 n = (mesh.positions[q[2]] - mesh.positions[q[0]]).cross(mesh.positions[q[3]] - mesh.positions[q[1]]);
-                for (int c = 0; c < 4; ++c) normal[q[c]] += n;
-            }
-            std::vector<Vec3> next(mesh.positions.size());
-            tbb::parallel_for(tbb::blocked_range<size_t>(0, next.size()), [&](const tbb::blocked_range<size_t>& r) {
-                for (size_t v = r.begin(); v != r.end(); ++v) {
-                    Vec3 mean = Vec3::Zero();
-                    for (uint32_t w : neighbours[v]) mean += mesh.positions[w];
-                    mean /= double(neighbours[v].size());
-                    Vec3 step = 0.5 * (mean - mesh.positions[v]);
-                    const double len = normal[v].norm();
-                    if (len > 0.0) {
-                        const Vec3 n = normal[v] / len;
-                        step -= n * n.dot(step);  // along the surface only: smoothing must not shrink it
-                    }
-                    next[v] = mesh.positions[v] + step;
-                }
-            });
-            project(next);
-            mesh.positions.swap(next);
+    project_onto(snap ? surface : nullptr, mesh.positions);
+    if (options.fix_connectivity) {
+        std::vector<uint32_t> vertex_of;
+        QuadValenceStats vs;
+        PolyMesh fixed = improve_quad_valences(mesh, options.valence, &vertex_of, &vs);
+        std::vector<Vec3> fixed_nets(fixed.vertex_count(), Vec3::Zero()), fixed_mid(fixed.vertex_count(), Vec3::Zero());
+        std::vector<int> merged(fixed.vertex_count(), 0);
+        for (size_t v = 0; v < vertex_of.size(); ++v)
+            fixed_nets[vertex_of[v]] += nets[v], fixed_mid[vertex_of[v]] += mid[v], ++merged[vertex_of[v]];
+        for (size_t v = 0; v < fixed_nets.size(); ++v) fixed_nets[v] /= double(merged[v]), fixed_mid[v] /= double(merged[v]);
+        project_onto(snap ? surface : nullptr, fixed.positions);
+        size_t unsnapped = 0;
+        if (place_along_surface(fixed, fixed_nets, fixed_mid, snap ? surface : nullptr, options, unsnapped, &st.feature_vertices)) {
+            st.diagonal_collapses = vs.diagonal_collapses;
+            st.edge_rotations = vs.edge_rotations;
+            st.unsnapped_vertices = unsnapped;
+            mesh = std::move(fixed);
+        } else {
+            st.connectivity_fix_undone = true;
         }
     }
-    // 6. Where the moves made faces cross (closest points of neighbours collapse onto a sharp edge, thin
-    // walls), the vertices of the faces involved go back to their surface-nets places, which lie in their
-    // own cells. Surface nets can still cross where the distance varies wildly between neighbouring voxels (a
-    // part one voxel thick); there the vertices go back further, to the means of their faces' centres (the
-    // staircase smoothed once), which do not cross.
-    if (options.untangle) {
-        std::vector<uint8_t> reverted(mesh.positions.size(), 0);
-        auto untangle_towards = [&](const std::vector<Vec3>& fallback) {
-            std::vector<uint8_t> moved(mesh.positions.size(), 0);
-            for (int round = 0; round < 10; ++round) {
-                const auto pairs = find_self_intersections(mesh);
-                if (pairs.empty()) return true;
-                for (const auto& [f, g] : pairs)
-                    for (uint32_t face : {f, g})
-                        for (int c = 0; c < 4; ++c) {
-                            const uint32_t v = mesh.face(face)[c];
-                            if (round > 0 || !moved[v]) mesh.positions[v] = fallback[v];
-                            moved[v] = reverted[v] = 1;
-                        }
-                if (round > 0) {
-                    // Their neighbours too: the crossing partner may be a face none of whose corners moved.
-                    for (size_t f = 0; f < mesh.face_count(); ++f) {
-                        bool touches = false;
-                        for (int c = 0; c < 4; ++c) touches |= moved[mesh.face(f)[c]] != 0;
-                        if (touches)
-                            for (int c = 0; c < 4; ++c) {
-                                const uint32_t v = mesh.face(f)[c];
-                                mesh.positions[v] = fallback[v];
-                                reverted[v] = 1;
-                            }
-                    }
-                }
-            }
-            return find_self_intersections(mesh).empty();
-        };
-        if (!untangle_towards(nets)) untangle_towards(mid);
-        for (uint8_t r : reverted) st.unsnapped_vertices += r;
-    }
+    if (!options.fix_connectivity || st.connectivity_fix_undone)
+        place_along_surface(mesh, nets, mid, snap ? surface : nullptr, options, st.unsnapped_vertices, &st.feature_vertices);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = st;
     return mesh;

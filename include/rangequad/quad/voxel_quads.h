@@ -12,32 +12,64 @@
 //    touch become one solid (their union); then every grid edge has two faces. Around a grid point, faces
 //    linked through their shared edges form cycles (two cones meeting at a point make two), and each cycle
 //    gets its own vertex: every vertex has one disk of faces.
-// 4. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
+// 4. Connectivity: the staircase leaves about half of the vertices irregular on curved surfaces (valence 3
+//    on the steps' corners, 5 and 6 in their hollows); greedy diagonal collapses and edge rotations
+//    (quad_valence_fix.h) make most of them regular, keeping the mesh closed, manifold and of its genus.
+// 5. Positions: each vertex at the mean of the points where the segments between the centres of its faces'
 //    two voxels cross the surface (linear in the signed distance; midpoints without one: the dual-contouring
-//    placement of surface nets), then a few rounds of tangential smoothing, each followed by a move onto the
-//    surface (SceneSource::closest_point) where the source has a distance. Where faces cross after that
-//    (neighbours collapsing onto a sharp edge, thin walls), their vertices go back to the surface-nets
-//    places, inside their own cells.
+//    placement of surface nets; merged vertices at the mean of theirs), then rounds of relaxation along the
+//    surface toward the squares fitted to the quads (VoxelRelaxation::SquareFit), each followed by a move
+//    onto the surface (SceneSource::closest_point) where the source has a distance. Where faces cross after
+//    that (neighbours collapsing onto a sharp edge, thin walls), their vertices go back to the surface-nets
+//    places; if faces still cross with the changed connectivity (whose surface-nets places, unlike the
+//    staircase's, are not each inside their own cell), the whole step is redone on the staircase.
 // The genus is that of the face-connected voxel solid: features thinner than a voxel are lost or cut, and
-// sharp edges are only as sharp as the closest-point moves make them. Deterministic (independent of the
-// thread count).
+// sharp edges are only as sharp as the closest-point moves (or keep_features) make them. Deterministic
+// (independent of the thread count).
 #include <cstddef>
 
 #include "rangequad/core/poly_mesh.h"
 #include "rangequad/core/range_image.h"
+#include "rangequad/quad/quad_valence_fix.h"
 #include "rangequad/scene/scene_source.h"
 
 namespace rangequad {
 
+enum class VoxelRelaxation {
+    Laplacian,  // the mean of the edge neighbours: even edge lengths, but corners stay as the staircase made them
+    // The mean over the vertex's quads of where the square fitted to each quad (least squares over rotation,
+    // scale and position in the quad's plane) puts it: squares the quads, blended with the neighbours' mean
+    // (VoxelQuadOptions::laplacian_weight), which keeps the sizes even.
+    SquareFit,
+};
+
 struct VoxelQuadOptions {
     // Grid spacing in scene units (> 0). The boundary of inside cubes has about 1.5 x area / voxel_size^2
-    // faces (the staircase of a surface at a random angle), so voxel_size = 1.22 x the quad size gives about
-    // the count of a parametrized mesh of that quad size.
+    // faces (the staircase of a surface at a random angle), and the diagonal collapses of fix_connectivity
+    // take up to a tenth of them away on curved surfaces, so voxel_size = 1.16 x the quad size gives about
+    // the count of a parametrized mesh of that quad size there.
     double voxel_size = 0.0;
     // Rounds of tangential smoothing (each followed by the move onto the surface); 0 = surface-nets positions.
-    int smoothing_rounds = 8;
+    int smoothing_rounds = 20;
+    // What each round moves a vertex toward (along the surface; see VoxelRelaxation).
+    VoxelRelaxation relaxation = VoxelRelaxation::SquareFit;
+    // Fraction of the way to that target each round moves (damping: 1 overshoots where targets disagree).
+    double relaxation_step = 0.5;
+    // SquareFit: the weight of the neighbours' mean in the target (0 = squares only).
+    double laplacian_weight = 1.0 / 3.0;
     // Move vertices onto the surface when the source has a distance.
     bool snap_to_surface = true;
+    // Vertices beside a sharp edge or corner of the surface (normals more than feature_angle_deg apart
+    // around them) onto it in the last rounds, where the source has a distance. Off by default: on CAD parts
+    // it brings the mean distance to the surface down 1.2-4x, but the edges run diagonally across the
+    // grid's quads, so the quads along them get worse corners (up to 5 % fewer corners in [70, 110]
+    // degrees), and it costs six distances per sample (about 2 s on a mesh source of 3000 quads).
+    bool keep_features = false;
+    double feature_angle_deg = 45.0;
+    // Fewer irregular vertices before the smoothing: diagonal collapses and edge rotations (quad_valence_fix.h)
+    // on the staircase connectivity. Undone (the staircase kept) if faces still cross after untangling.
+    bool fix_connectivity = true;
+    QuadValenceOptions valence;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
     bool untangle = true;
     // Join the pieces that a part thinner than a voxel (a tail, a spoke) falls into where it misses the voxel
@@ -62,7 +94,10 @@ struct VoxelQuadStats {
     size_t thin_voxels = 0;     // outside voxels taken inside to join the pieces of thin parts
     size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
-    size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
+    size_t diagonal_collapses = 0, edge_rotations = 0;  // connectivity fixes kept
+    bool connectivity_fix_undone = false;  // the fixes left faces crossing: the staircase connectivity kept
+    size_t unsnapped_vertices = 0;
+    size_t feature_vertices = 0;  // on a sharp edge or corner after the last round  // put back off the surface because faces crossed there
     bool inside_from_distance = false;  // else from the range images' hit parity
     double seconds = 0.0;
 };
