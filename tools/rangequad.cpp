@@ -108,7 +108,7 @@ struct MeshArgs {
     bool uv = false;
     bool keep_invalid = false;
     std::string method = "auto";
-    size_t max_param_samples = 150000;
+    size_t max_param_samples = kDefaultMaxParamSamples;
     bool no_repair = false;
 };
 
@@ -150,7 +150,7 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
                     "Scene .json, OpenSCAD .csg/.scad, .vdb grid, mesh (.obj .ply .stl .off), or range images (.exr .pfm, list, folder); "
                     "omitted: the built-in default scene");
     cmd->add_option("--views", a.views, "Number of orthographic views (26: cube directions)")->check(CLI::Range(1, 10000));
-    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200; param and mesh: chosen from the quad size, 4 pixels per quad edge)")
+    cmd->add_option("--resolution", a.resolution, "Pixels across the longest side of the bounds (default 200; param and mesh: chosen from the quad size, 4 pixels per quad edge, mesh --method auto: 3.3 when that keeps the parametrization within --max-param-samples)")
         ->check(CLI::Range(2, 16384));
     cmd->add_option("--margin", a.margin, "Border around the bounds, relative to the longest side (default 0.05)")
         ->check(CLI::Range(0.0, 10.0));
@@ -210,9 +210,12 @@ AtlasOptions atlas_options(const AtlasArgs& a) {
 // Renders the input scene, or reads the input range images.
 // What the output quads should be, for choosing the resolution when neither --resolution nor the scene file
 // sets it: quad size in scene units, or a count (0: the parametrization's default count).
+// With a sample budget (mesh --method auto), 3.3 pixels per quad edge instead of 4 when that keeps the
+// parametrization within it (resolution_for_mesh).
 struct QuadTarget {
     double quad_size = 0.0;
     double quads = 0.0;
+    size_t max_param_samples = 0;
 };
 
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
@@ -245,13 +248,15 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());
     if (auto_resolution && !a.resolution && !scene.acquisition.resolution) {
         // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
-        const QuadResolution q = resolution_for_quads(*scene.source, ao, auto_resolution->quad_size,
-                                                      auto_resolution->quads > 0.0 ? auto_resolution->quads : kDefaultTargetQuads);
-        ao.resolution = q.resolution;
-        const double h = q.quad_size, area = q.area;
+        const MeshResolution m = resolution_for_mesh(*scene.source, ao, auto_resolution->quad_size,
+                                                     auto_resolution->quads > 0.0 ? auto_resolution->quads : kDefaultTargetQuads,
+                                                     auto_resolution->max_param_samples);
+        ao.resolution = m.quads.resolution;
+        const double h = m.quads.quad_size, area = m.quads.area;
         if (!a.quiet)
-            std::printf("resolution: %d px across, for quads of size %.4g (%.4g units of area, about %.0f quads; --resolution sets it)\n",
-                        ao.resolution, h, area, area / (h * h));
+            std::printf("resolution: %d px across, for quads of size %.4g (%.4g units of area, about %.0f quads; %.3g pixels per quad edge, "
+                        "about %.0f samples; --resolution sets it)\n",
+                        ao.resolution, h, area, area / (h * h), m.pixels_per_quad, m.expected_samples);
     }
     if (!a.quiet && isatty(fileno(stderr))) {
         ao.progress = [](int done, int all) {
@@ -499,7 +504,8 @@ int run_mesh(const MeshArgs& a) {
     const auto start = std::chrono::steady_clock::now();
     InputArgs in = a.in;
     std::unique_ptr<SceneSource> source;
-    const QuadTarget target{a.quad_size, a.quads};
+    const MeshMethod method = parse_mesh_method(a.method);
+    const QuadTarget target{a.quad_size, a.quads, method == MeshMethod::Auto ? a.max_param_samples : 0};
     const RangeImageSet set = obtain_range_images(in, &source, &target);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
@@ -509,7 +515,6 @@ int run_mesh(const MeshArgs& a) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
     }
-    const MeshMethod method = parse_mesh_method(a.method);
     if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
     const QuadMeshResult r = mesh_quads(set, source.get(), o, method);
     const MeshReport& rep = r.report;
@@ -870,7 +875,8 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"auto", "param", "voxel"}));
     mesh->add_option("--max-param-samples", ma.max_param_samples,
                      "auto: above this many range-image samples, skip the parametrization (minutes of solve) for voxel "
-                     "quads (default 150000; 0: no limit)");
+                     "quads (default " + std::to_string(kDefaultMaxParamSamples) + "; 0: no limit); without --resolution, auto "
+                     "renders at 3.3 pixels per quad edge instead of 4 when that keeps the samples within it");
 
     std::string info_input;
     bool info_json = false;

@@ -202,8 +202,18 @@ QuadResolution resolution_for_quads(const SceneSource& source, const Acquisition
     QuadResolution r;
     r.area = estimate_surface_area(acquire_range_images(source, probe));
     r.quad_size = quad_size > 0.0 ? quad_size : std::sqrt(r.area / quads);
-    r.resolution = std::clamp(resolution_for_pixel_spacing(source.bounds(), r.quad_size / pixels_per_quad, options.margin), 32, 512);
+    r.resolution = resolution_for_quad_edge(source.bounds(), options.margin, r.quad_size, pixels_per_quad);
     return r;
+}
+
+int resolution_for_quad_edge(const Box3& bounds, double margin, double quad_size, double pixels_per_quad) {
+    return std::clamp(resolution_for_pixel_spacing(bounds, quad_size / pixels_per_quad, margin), 32, 512);
+}
+
+double expected_sample_count(const Box3& bounds, double margin, int views, int resolution, double area) {
+    if (bounds.isEmpty() || resolution < 2) return 0.0;
+    const double spacing = bounds.sizes().maxCoeff() * (1.0 + 2.0 * margin) / (resolution - 1);  // as the cameras
+    return spacing > 0.0 ? double(views) * area / (2.0 * spacing * spacing) : 0.0;
 }
 
 }  // namespace rangequad

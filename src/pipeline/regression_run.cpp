@@ -89,10 +89,13 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
                 if (p.views) ao.views = *p.views;
                 if (p.resolution) ao.resolution = *p.resolution;
                 if (p.margin) ao.margin = *p.margin;
-                if (!p.resolution && !loaded.acquisition.resolution)  // as `rangequad mesh` chooses it
-                    ao.resolution = resolution_for_quads(*loaded.source, ao, p.quad_size.value_or(0.0),
-                                                         p.quads.value_or(kDefaultTargetQuads))
-                                        .resolution;
+                if (!p.resolution && !loaded.acquisition.resolution) {  // as `rangequad mesh` chooses it
+                    const bool auto_method = parse_mesh_method(p.method) == MeshMethod::Auto;
+                    ao.resolution = resolution_for_mesh(*loaded.source, ao, p.quad_size.value_or(0.0),
+                                                        p.quads.value_or(kDefaultTargetQuads),
+                                                        auto_method ? p.max_param_samples.value_or(kDefaultMaxParamSamples) : 0)
+                                        .quads.resolution;
+                }
                 f.views = ao.views;
                 f.resolution = ao.resolution;
                 set = acquire_range_images(*loaded.source, ao);

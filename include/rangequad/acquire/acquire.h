@@ -59,6 +59,15 @@ double estimate_surface_area(const RangeImageSet& set);
 // `margin` (see orthographic_view_camera), at least 2.
 int resolution_for_pixel_spacing(const Box3& bounds, double spacing, double margin);
 
+// The resolution giving `pixels_per_quad` pixel spacings per edge of quads of size `quad_size` (see
+// resolution_for_pixel_spacing), clamped to [32, 512].
+int resolution_for_quad_edge(const Box3& bounds, double margin, double quad_size, double pixels_per_quad);
+
+// The range-image samples that `views` orthographic views at `resolution` take of a surface of `area` framed by
+// `bounds` (estimate_surface_area backwards: views x area / (2 x pixel spacing^2)); what a 64 px probe's
+// hits, scaled by the ratio of pixel areas, predict for the real rendering.
+double expected_sample_count(const Box3& bounds, double margin, int views, int resolution, double area);
+
 // The resolution to render at for quads of a given size, when nothing else sets it (`rangequad param` and
 // `mesh`, `rangequad regress`): the quad size is `quad_size`, or when that is 0, sqrt(area / quads) with the
 // area estimated from a 64 px rendering with `options`' views and margin; the resolution gives

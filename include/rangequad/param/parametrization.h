@@ -66,8 +66,12 @@ struct ParamOptions {
     bool round_integers = true;   // false: the relaxed (continuous) solution, for diagnosis
     // MIQ's local stiffening: while triangles are flipped, at most this many re-solves, each adding to
     // every triangle's gradient weight stiffening_rate times its relative gradient error (at most
-    // stiffening_cap). 0 turns it off. Each pass costs a solve.
-    int stiffening_passes = 3;
+    // stiffening_cap). 0 turns it off. Each pass costs a solve. Off by default: with 3 passes the flipped
+    // count went up as often as down (sphere 3000 quads 70 -> 73, box minus sphere 1000 quads 68 -> 57,
+    // elephant 1000 quads 407 -> 747, default scene 3000 quads 797 -> 897), the quads came out no more
+    // often valid and with fewer good corners (box minus sphere 95.9 % against 97.5 %), and the passes
+    // took three quarters of the parametrization's time wherever anything flipped.
+    int stiffening_passes = 0;
     double stiffening_rate = 1.0;
     double stiffening_cap = 4.0;
     // View selection (view_selection.h) before the graph is built: each part of the surface is parametrized

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "rangequad/pipeline/mesh_resolution.h"
 #include "rangequad/scene/regression_spec.h"
 
 namespace rangequad {
@@ -81,8 +82,6 @@ struct RegressionResult {
 // The checks of `spec.expect` against `figures` (a run that produced no mesh fails one "run" check).
 std::vector<RegressionCheck> compare_with_expectations(const RegressionFigures& figures, const RegressionSpec& spec);
 
-// `rangequad mesh --method auto`'s default --max-param-samples.
-constexpr size_t kDefaultMaxParamSamples = 150000;
 
 struct RegressionRunOptions {
     std::string output_folder;  // meshes go here as NAME.obj (also invalid ones); "" writes none
@@ -91,7 +90,7 @@ struct RegressionRunOptions {
 };
 
 // Runs one scene: load (spec parameters over the scene's own settings over `rangequad mesh`'s defaults: 26
-// views, 3000 quads, the resolution chosen for the quads by resolution_for_quads, method auto with at most
+// views, 3000 quads, the resolution chosen for the quads by resolution_for_mesh, method auto with at most
 // kDefaultMaxParamSamples samples for the parametrization), render, simulate scan defects, atlas, field, parametrization, quads, check,
 // distance to the true surface (the spec's reference mesh, else the source when it has a distance), and
 // compares. Never throws for a failing scene: errors become the result's "run" check.
