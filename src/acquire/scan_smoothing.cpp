@@ -16,32 +16,7 @@ namespace {
 
 constexpr double kDegree = M_PI / 180.0;
 
-struct ViewPoints {
-    std::vector<Vec3> point;        // per sample, world
-    std::vector<double> footprint;  // per sample: scene size of one pixel there
-    std::vector<int> layer;         // per sample
-};
-
-ViewPoints view_points(const RangeView& view) {
-    ViewPoints g;
-    const size_t count = view.sample_count();
-    g.point.resize(count);
-    g.footprint.resize(count);
-    g.layer.resize(count);
-    const Camera& cam = view.camera;
-    tbb::parallel_for(0, view.height(), [&](int v) {
-        for (int u = 0; u < view.width(); ++u) {
-            const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
-            for (uint32_t s = view.sample_offset[p]; s < view.sample_offset[p + 1]; ++s) {
-                const Vec3 c = cam.camera_point(u, v, view.depth[s]);
-                g.point[s] = transform_point(cam.world_from_camera, c);
-                g.footprint[s] = cam.projection == Projection::Orthographic ? cam.pixel_spacing : c.z() / cam.fx;
-                g.layer[s] = int(s - view.sample_offset[p]);
-            }
-        }
-    });
-    return g;
-}
+using ViewPoints = ViewSamplePoints;
 
 struct Plane {
     Vec3 point = Vec3::Zero();
@@ -120,7 +95,7 @@ RangeImageSet smooth_scan_views(RangeImageSet set, const ScanSmoothingOptions& o
     for (size_t vi = 0; vi < set.views.size(); ++vi) {
         RangeView& view = set.views[vi];
         if (view.has_normals() || view.sample_count() == 0) continue;
-        const ViewPoints g = view_points(view);
+        const ViewPoints g = view_sample_points(view);
         const int radius = choose_radius(view, g, o);
         rep.radius[vi] = radius;
         if (radius <= 1) continue;

@@ -3,9 +3,32 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/parallel_for.h>
+
 #include "rangequad/core/error.h"
 
 namespace rangequad {
+
+ViewSamplePoints view_sample_points(const RangeView& view) {
+    ViewSamplePoints g;
+    const size_t count = view.sample_count();
+    g.point.resize(count);
+    g.footprint.resize(count);
+    g.layer.resize(count);
+    const Camera& cam = view.camera;
+    tbb::parallel_for(0, view.height(), [&](int v) {
+        for (int u = 0; u < view.width(); ++u) {
+            const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
+            for (uint32_t s = view.sample_offset[p]; s < view.sample_offset[p + 1]; ++s) {
+                const Vec3 c = cam.camera_point(u, v, view.depth[s]);
+                g.point[s] = transform_point(cam.world_from_camera, c);
+                g.footprint[s] = cam.projection == Projection::Orthographic ? cam.pixel_spacing : c.z() / cam.fx;
+                g.layer[s] = int(s - view.sample_offset[p]);
+            }
+        }
+    });
+    return g;
+}
 
 int RangeView::layer_count() const {
     uint32_t most = 0;

@@ -23,31 +23,14 @@ namespace {
 
 constexpr double kDegree = M_PI / 180.0;
 
-struct ViewGeometry {
-    std::vector<Vec3> point;      // per sample, world
-    std::vector<Vec3> normal;     // per sample, unit (given or estimated)
-    std::vector<double> footprint;  // per sample: scene size of one pixel at the sample
-    std::vector<int> layer;       // per sample
+// Sample positions, footprints and layers, plus a unit normal per sample (given or estimated).
+struct ViewGeometry : ViewSamplePoints {
+    std::vector<Vec3> normal;
 };
 
 ViewGeometry view_geometry(const RangeView& view) {
     ViewGeometry g;
-    const size_t count = view.sample_count();
-    g.point.resize(count);
-    g.footprint.resize(count);
-    g.layer.resize(count);
-    const Camera& cam = view.camera;
-    tbb::parallel_for(0, view.height(), [&](int v) {
-        for (int u = 0; u < view.width(); ++u) {
-            const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
-            for (uint32_t s = view.sample_offset[p]; s < view.sample_offset[p + 1]; ++s) {
-                const Vec3 c = cam.camera_point(u, v, view.depth[s]);
-                g.point[s] = transform_point(cam.world_from_camera, c);
-                g.footprint[s] = cam.projection == Projection::Orthographic ? cam.pixel_spacing : c.z() / cam.fx;
-                g.layer[s] = int(s - view.sample_offset[p]);
-            }
-        }
-    });
+    static_cast<ViewSamplePoints&>(g) = view_sample_points(view);
     return g;
 }
 

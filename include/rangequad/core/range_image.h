@@ -68,6 +68,15 @@ struct RangeImageSet {
     Box3 sample_bounds() const;
 };
 
+// Per sample of a view, in sample order: its world position, its footprint (the scene size of one pixel
+// there: the pixel spacing, or depth / fx for a pinhole camera) and its layer (hit index in its pixel).
+struct ViewSamplePoints {
+    std::vector<Vec3> point;
+    std::vector<double> footprint;
+    std::vector<int> layer;
+};
+ViewSamplePoints view_sample_points(const RangeView& view);
+
 // Builds the sample_offset / depth / normal arrays of a view from per-pixel hit lists. Used by acquisition
 // and by readers of flat (one layer per image) files.
 class RangeViewBuilder {
