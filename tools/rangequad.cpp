@@ -405,6 +405,16 @@ nlohmann::json param_stats_json(const ParametrizedAtlas& r, double seconds_acqui
     return j;
 }
 
+// On a terminal, one line per pipeline stage as it starts, with the time since the first one.
+std::function<void(const std::string&)> stage_progress(bool quiet) {
+    if (quiet || !isatty(fileno(stderr))) return nullptr;
+    const auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+    return [start](const std::string& stage) {
+        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
+        std::fprintf(stderr, "[%7.1f s] %s\n", t, stage.c_str());
+    };
+}
+
 PipelineOptions pipeline_options(const AtlasArgs& atlas, double quad_size, double quads, double view_selection_angle) {
     PipelineOptions o;
     o.atlas = atlas_options(atlas);
@@ -438,6 +448,7 @@ int run_param(const ParamArgs& a) {
     RangeImageSet set = obtain_range_images(a.in, nullptr, &target);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
+    o.progress = stage_progress(a.in.quiet);
     o.param.omega = a.omega;
     o.param.round_integers = !a.relaxed;
     if (!a.atlas.field_file.empty()) {
@@ -515,6 +526,7 @@ int run_mesh(const MeshArgs& a) {
     const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
+    o.progress = stage_progress(a.in.quiet);
     o.quads.write_uv = a.uv;
     o.repair = !a.no_repair;
     o.check.require_closed = !a.in.open;  // an open surface keeps its boundary loops
