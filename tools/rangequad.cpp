@@ -239,12 +239,8 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     LoadedScene scene = load_scene(a.input, lo);
     if (mesh_components) *mesh_components = scene.mesh_components;
     AcquisitionOptions ao;
-    if (scene.acquisition.views) ao.views = *scene.acquisition.views;
-    if (scene.acquisition.resolution) ao.resolution = *scene.acquisition.resolution;
-    if (scene.acquisition.margin) ao.margin = *scene.acquisition.margin;
-    if (a.views) ao.views = *a.views;
-    if (a.resolution) ao.resolution = *a.resolution;
-    if (a.margin) ao.margin = *a.margin;
+    apply_acquisition_settings(scene.acquisition, ao);
+    apply_acquisition_settings({a.views, a.resolution, a.margin}, ao);
     ao.max_hits_per_pixel = a.max_hits;
     if (!a.quiet) std::printf("scene: %s\n", scene.source->description().c_str());
     if (!a.quiet && !scene.repair_summary.empty()) std::printf("%s\n", scene.repair_summary.c_str());

@@ -174,6 +174,12 @@ RangeImageSet acquire_range_images(const SceneSource& source, const AcquisitionO
     return set;
 }
 
+void apply_acquisition_settings(const SceneAcquisitionSettings& settings, AcquisitionOptions& options) {
+    if (settings.views) options.views = *settings.views;
+    if (settings.resolution) options.resolution = *settings.resolution;
+    if (settings.margin) options.margin = *settings.margin;
+}
+
 double estimate_surface_area(const RangeImageSet& set) {
     double sum = 0.0;
     int views = 0;

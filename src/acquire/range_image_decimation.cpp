@@ -11,20 +11,13 @@ namespace rangequad {
 
 namespace {
 
-// Scene size of one pixel at the view's median sample (a fixed subsample of up to 4001 samples).
+// Scene size of one pixel at the view's median sample.
 double median_footprint(const RangeView& view) {
     if (view.camera.projection == Projection::Orthographic) return view.camera.pixel_spacing;
-    std::vector<double> z;
-    const size_t step = std::max<size_t>(1, view.sample_count() / 4000);
-    for (int v = 0; v < view.height(); ++v)
-        for (int u = 0; u < view.width(); ++u) {
-            const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
-            for (uint32_t s = view.sample_offset[p]; s < view.sample_offset[p + 1]; ++s)
-                if (s % step == 0) z.push_back(view.camera.camera_point(u, v, view.depth[s]).z() / view.camera.fx);
-        }
-    if (z.empty()) return 0.0;
-    std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
-    return z[z.size() / 2];
+    std::vector<double> f = view_sample_points(view).footprint;
+    if (f.empty()) return 0.0;
+    std::nth_element(f.begin(), f.begin() + long(f.size() / 2), f.end());
+    return f[f.size() / 2];
 }
 
 RangeView decimated(const RangeView& view, int k) {
@@ -62,29 +55,47 @@ RangeView decimated(const RangeView& view, int k) {
 
 }  // namespace
 
-RangeImageSet decimate_range_images(RangeImageSet set, double quad_size, const DecimationOptions& o,
-                                    DecimationReport* report) {
+double largest_view_area(const RangeImageSet& set) {
+    double largest = 0.0;
+    for (const RangeView& view : set.views) {
+        double area = 0.0;
+        if (view.camera.projection == Projection::Orthographic)
+            area = double(view.sample_count()) * view.camera.pixel_spacing * view.camera.pixel_spacing;
+        else
+            for (double f : view_sample_points(view).footprint) area += f * f;
+        largest = std::max(largest, area);
+    }
+    return largest;
+}
+
+std::vector<int> decimation_factors(const RangeImageSet& set, double quad_size, const DecimationOptions& o) {
     if (!(quad_size > 0.0) || !std::isfinite(quad_size))
         throw InputError("decimate_range_images: the quad size must be positive, got " + std::to_string(quad_size));
     if (!(o.target_pixels_per_quad >= 3.0) || !(o.above_pixels_per_quad >= o.target_pixels_per_quad) ||
         !std::isfinite(o.above_pixels_per_quad))
         throw InputError("decimate_range_images: need 3 <= target_pixels_per_quad <= above_pixels_per_quad, got " +
                          std::to_string(o.target_pixels_per_quad) + " and " + std::to_string(o.above_pixels_per_quad));
-    DecimationReport rep;
-    rep.factor.assign(set.views.size(), 1);
-    rep.samples_before = set.sample_count();
+    std::vector<int> factor(set.views.size(), 1);
     for (size_t vi = 0; vi < set.views.size(); ++vi) {
-        RangeView& view = set.views[vi];
+        const RangeView& view = set.views[vi];
         if (view.sample_count() == 0 || view.width() < 2 || view.height() < 2) continue;
         const double footprint = median_footprint(view);
         if (!(footprint > 0.0)) continue;
         const double pixels_per_quad = quad_size / footprint;
         if (!(pixels_per_quad > o.above_pixels_per_quad)) continue;
         const int k = std::min({int(std::floor(pixels_per_quad / o.target_pixels_per_quad)), view.width() / 2, view.height() / 2});
-        if (k < 2) continue;
-        rep.factor[vi] = k;
-        view = decimated(view, k);
+        if (k >= 2) factor[vi] = k;
     }
+    return factor;
+}
+
+RangeImageSet decimate_range_images(RangeImageSet set, double quad_size, const DecimationOptions& o,
+                                    DecimationReport* report) {
+    DecimationReport rep;
+    rep.factor = decimation_factors(set, quad_size, o);
+    rep.samples_before = set.sample_count();
+    for (size_t vi = 0; vi < set.views.size(); ++vi)
+        if (rep.factor[vi] > 1) set.views[vi] = decimated(set.views[vi], rep.factor[vi]);
     rep.samples_after = set.sample_count();
     if (report) *report = rep;
     return set;

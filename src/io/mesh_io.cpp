@@ -3,6 +3,7 @@
 
 #include "mesh_parse.h"
 #include "rangequad/core/error.h"
+#include "rangequad/core/path_extension.h"
 
 namespace rangequad {
 
@@ -23,7 +24,7 @@ TriangleMesh fan_triangulate(PolyMesh&& poly) {
 }  // namespace
 
 bool is_mesh_path(const std::string& path) {
-    const std::string ext = mesh_io_detail::lower_extension(path);
+    const std::string ext = lower_extension(path);
     return ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off";
 }
 

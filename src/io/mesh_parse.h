@@ -28,9 +28,6 @@ std::string read_file_bytes(const std::string& path);
 // Writes `bytes` to `path` atomically (core/atomic_file.h). Throws IoError naming `path`.
 void write_file_bytes(const std::string& path, const std::string& bytes);
 
-// The extension of `path` in lower case, with its dot (".obj"); empty if none.
-std::string lower_extension(const std::string& path);
-
 // Little-endian binary output.
 void put_le32(std::string& out, uint32_t v);
 void put_float_le(std::string& out, float f);

@@ -4,18 +4,19 @@
 #include "mesh_parse.h"
 #include "poly_mesh_io_internal.h"
 #include "rangequad/core/error.h"
+#include "rangequad/core/path_extension.h"
 #include "rangequad/core/poly_mesh_topology.h"
 #include "rangequad/core/poly_mesh_triangulation.h"
 
 namespace rangequad {
 
 bool is_poly_mesh_output_path(const std::string& path) {
-    const std::string ext = mesh_io_detail::lower_extension(path);
+    const std::string ext = lower_extension(path);
     return ext == ".obj" || ext == ".ply" || ext == ".msh";
 }
 
 bool is_poly_mesh_input_path(const std::string& path) {
-    const std::string ext = mesh_io_detail::lower_extension(path);
+    const std::string ext = lower_extension(path);
     return ext == ".obj" || ext == ".ply" || ext == ".off" || ext == ".stl" || ext == ".msh";
 }
 

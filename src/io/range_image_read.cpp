@@ -7,6 +7,7 @@
 
 #include "range_image_io_internal.h"
 #include "rangequad/core/error.h"
+#include "rangequad/core/path_extension.h"
 #include "rangequad/io/range_image_io.h"
 
 namespace rangequad {
@@ -14,12 +15,6 @@ namespace rangequad {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string lower_extension(const fs::path& p) {
-    std::string e = p.extension().string();
-    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    return e;
-}
 
 bool is_image_extension(const std::string& e) { return e == ".exr" || e == ".pfm"; }
 bool is_list_extension(const std::string& e) { return e == ".txt" || e == ".lst"; }

@@ -42,28 +42,19 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
     if (options.decimate) {
         double h = options.param.quad_size;
         if (!(h > 0.0)) {
-            double seen = 0.0;
-            for (const RangeView& view : images_ptr->views) {
-                double a = 0.0;
-                for (int v = 0; v < view.height(); ++v)
-                    for (int u = 0; u < view.width(); ++u) {
-                        const size_t p = size_t(v) * size_t(view.width()) + size_t(u);
-                        for (uint32_t k = view.sample_offset[p]; k < view.sample_offset[p + 1]; ++k) {
-                            const double f = view.camera.projection == Projection::Orthographic
-                                                 ? view.camera.pixel_spacing
-                                                 : view.camera.camera_point(u, v, view.depth[k]).z() / view.camera.fx;
-                            a += f * f;
-                        }
-                    }
-                seen = std::max(seen, a);
-            }
             const double target = options.param.target_quads > 0.0 ? options.param.target_quads : kDefaultTargetQuads;
-            h = std::sqrt(seen / target);
+            h = std::sqrt(largest_view_area(*images_ptr) / target);
         }
+        // Copied only when some view is thinned (rendered views at 4 pixels per quad edge are not).
         if (h > 0.0) {
-            decimated = decimate_range_images(*images_ptr, h, options.decimation, &out.decimation);
-            if (out.decimation.samples_after == out.decimation.samples_before) decimated.reset();
-            else images_ptr = &*decimated;
+            const std::vector<int> factor = decimation_factors(*images_ptr, h, options.decimation);
+            if (std::any_of(factor.begin(), factor.end(), [](int k) { return k > 1; })) {
+                decimated = decimate_range_images(*images_ptr, h, options.decimation, &out.decimation);
+                images_ptr = &*decimated;
+            } else {
+                out.decimation.factor = factor;
+                out.decimation.samples_before = out.decimation.samples_after = images_ptr->sample_count();
+            }
         }
     }
     const RangeImageSet& images = *images_ptr;

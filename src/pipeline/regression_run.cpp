@@ -83,12 +83,8 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
                 // Spec parameters over the scene's own settings over `rangequad mesh`'s defaults.
                 LoadedScene loaded = load_scene(scene.input, load_options(p, p.resolution.value_or(AcquisitionOptions{}.resolution)));
                 AcquisitionOptions ao;
-                if (loaded.acquisition.views) ao.views = *loaded.acquisition.views;
-                if (loaded.acquisition.resolution) ao.resolution = *loaded.acquisition.resolution;
-                if (loaded.acquisition.margin) ao.margin = *loaded.acquisition.margin;
-                if (p.views) ao.views = *p.views;
-                if (p.resolution) ao.resolution = *p.resolution;
-                if (p.margin) ao.margin = *p.margin;
+                apply_acquisition_settings(loaded.acquisition, ao);
+                apply_acquisition_settings({p.views, p.resolution, p.margin}, ao);
                 if (!p.resolution && !loaded.acquisition.resolution) {  // as `rangequad mesh` chooses it
                     const bool auto_method = parse_mesh_method(p.method) == MeshMethod::Auto;
                     ao.resolution = resolution_for_mesh(*loaded.source, ao, p.quad_size.value_or(0.0),

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rangequad/core/error.h"
+#include "rangequad/core/path_extension.h"
 #include "rangequad/pipeline/regression.h"
 #include "rangequad/scene/scene_file.h"
 
@@ -16,12 +17,6 @@ namespace rangequad {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string lower_extension(const fs::path& p) {
-    std::string e = p.extension().string();
-    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    return e;
-}
 
 RegressionScene from_sidecar(const std::string& path) {
     RegressionScene s;

@@ -6,12 +6,12 @@
 
 #include "rangequad/core/error.h"
 #include "rangequad/io/mesh_io.h"
+#include "rangequad/core/path_extension.h"
 
 namespace rangequad {
 
 SceneKind scene_kind_of(const std::string& path) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    const std::string ext = lower_extension(path);
     if (ext == ".json") return SceneKind::SceneFile;
     if (ext == ".vdb") return SceneKind::Vdb;
     if (is_mesh_path(path)) return SceneKind::Mesh;

@@ -7,6 +7,7 @@
 
 #include "json_fields.h"
 #include "rangequad/core/error.h"
+#include "rangequad/core/path_extension.h"
 
 namespace rangequad {
 namespace {
@@ -189,9 +190,7 @@ std::string input_beside(const std::string& sidecar, const std::string& stem) {
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(folder.empty() ? fs::path(".") : folder, ec)) {
         if (!e.is_regular_file(ec) || e.path().stem().string() != stem) continue;
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-        if (kinds.count(ext)) found.push_back((folder / e.path().filename()).string());
+        if (kinds.count(lower_extension(e.path().string()))) found.push_back((folder / e.path().filename()).string());
     }
     std::sort(found.begin(), found.end());
     if (found.empty())

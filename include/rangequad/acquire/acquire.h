@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "rangequad/core/range_image.h"
+#include "rangequad/scene/scene_file.h"
 #include "rangequad/scene/scene_source.h"
 
 namespace rangequad {
@@ -54,6 +55,10 @@ RangeImageSet acquire_range_images(const SceneSource& source, const AcquisitionO
 // 26 views (a cube: 6 % low), which is what choosing a resolution needs. Pinhole views are skipped; 0 when
 // there is no orthographic view.
 double estimate_surface_area(const RangeImageSet& set);
+
+// Each setting that is given replaces its value in `options` (a scene file's settings, then the command
+// line's or a regression spec's over them).
+void apply_acquisition_settings(const SceneAcquisitionSettings& settings, AcquisitionOptions& options);
 
 // The smallest AcquisitionOptions::resolution whose pixel spacing is at most `spacing` for `bounds` and
 // `margin` (see orthographic_view_camera), at least 2.

@@ -22,6 +22,14 @@ struct DecimationReport {
     size_t samples_before = 0, samples_after = 0;
 };
 
+// The largest area one view sees (the sum over its samples of their footprints squared): a lower bound of
+// the surface area, so a quad size derived from it and a count errs small (decimates less).
+double largest_view_area(const RangeImageSet& set);
+
+// The factor decimate_range_images applies to each view (1: kept as it is), without copying anything.
+// Throws as decimate_range_images does.
+std::vector<int> decimation_factors(const RangeImageSet& set, double quad_size, const DecimationOptions& options = {});
+
 // Keeps pixel (k u' + k / 2, k v' + k / 2) of each decimated view as pixel (u', v') with all its samples
 // (depths, normals, uv) and the camera rescaled to match exactly (pinhole: fx, fy / k; orthographic: pixel
 // spacing x k; the principal point moved), so every kept sample lies where it was. quad_size > 0 in scene
