@@ -88,10 +88,17 @@ if(RANGEQUAD_BUILD_TESTS)
   # zlib: the PNG tests inflate the written images to check their pixels.
   target_link_libraries(rangequad_tests PRIVATE rangequad_lib GTest::gtest GTest::gtest_main
                         nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  # The real models made elsewhere (MANIFEST.md there), beside the checkout as CI lays them out.
+  set(RQ_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/scenes-data" CACHE PATH
+      "Folder of the shared test models (the tests on real models read them)")
+  if(NOT IS_DIRECTORY "${RQ_SHARED_DATA_DIR}")
+    message(WARNING "No shared test models at ${RQ_SHARED_DATA_DIR}: the tests on real models will fail "
+                    "naming the missing files (set -DRQ_SHARED_DATA_DIR=...)")
+  endif()
   # Tests never depend on the working directory: data paths are fixed here.
   target_compile_definitions(rangequad_tests PRIVATE
     RQ_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
-    RQ_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/scenes-data"
+    RQ_SHARED_DATA_DIR="${RQ_SHARED_DATA_DIR}"
     RQ_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     RQ_CLI_PATH="$<TARGET_FILE:rangequad>")
   add_dependencies(rangequad_tests rangequad)
