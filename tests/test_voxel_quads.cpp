@@ -186,6 +186,7 @@ TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
                                             make_capsule(Vec3(-1, 0, 0), Vec3(1, 0, 0), 0.045)});
     VoxelQuadOptions cut;
     cut.join_thin_parts = false;
+    cut.keep_thin_handles = false;  // which would join them too (a chain between two parts lowers the Euler characteristic)
     EXPECT_EQ(mesh_of(dumbbell, cut, st).components.size(), 2u);  // the rod is lost between the centres
     const MeshReport joined = mesh_of(dumbbell, VoxelQuadOptions{}, st);
     EXPECT_TRUE(joined.validity.valid) << validity_summary(joined);
@@ -207,6 +208,49 @@ TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
     EXPECT_EQ(filled.components.size(), 1u);
     EXPECT_EQ(st.filled_bubbles, 1u);
     EXPECT_TRUE(filled.validity.valid) << validity_summary(filled);
+}
+
+// A ladder: two rails joined by three rungs 0.08 across whose axes run between the voxel centres (the grid
+// starts two voxels below the bounds' minimum, so with h = 0.1 centres sit at +-0.05 from every axis): the
+// centres miss every rung, the octant samples (+-0.025 from the centres) hit them. Joining the rails takes one
+// rung; the other two close loops, which keep_thin_handles restores: genus 2, as the ladder has. A plate 3
+// voxels thick with three drilled holes 0.08 across, their axes between the centres likewise: the centres
+// close the holes, the octant samples see them: genus 3 with keep_thin_handles.
+TEST(VoxelQuads, BarsAndHolesThinnerThanAVoxelKeepTheirLoops) {
+    auto mesh_of = [](SdfNodePtr solid, bool keep, VoxelQuadStats& st) {
+        CsgSource src(solid, "solid");
+        VoxelQuadOptions o;
+        o.voxel_size = 0.1;
+        o.keep_thin_handles = keep;
+        return check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
+    };
+    std::vector<SdfNodePtr> ladder_parts = {make_transform(make_box(Vec3(2.0, 0.3, 0.3)), translation(Vec3(0, 0.6, 0))),
+                                            make_transform(make_box(Vec3(2.0, 0.3, 0.3)), translation(Vec3(0, -0.6, 0)))};
+    for (double x : {-0.6, 0.0, 0.6}) ladder_parts.push_back(make_capsule(Vec3(x, -0.6, 0), Vec3(x, 0.6, 0), 0.04));
+    const SdfNodePtr ladder = make_union(ladder_parts);
+    VoxelQuadStats st;
+    EXPECT_EQ(genera(mesh_of(ladder, false, st)), std::vector<int>{0});  // the rails joined by one rung only
+    const MeshReport kept = mesh_of(ladder, true, st);
+    EXPECT_TRUE(kept.validity.valid) << validity_summary(kept);
+    EXPECT_EQ(genera(kept), std::vector<int>{2});
+    EXPECT_EQ(st.thin_handles, 2u);
+
+    std::vector<SdfNodePtr> plate_parts = {make_box(Vec3(2.0, 2.0, 0.3))};
+    for (double x : {-0.5, 0.0, 0.5}) plate_parts.push_back(make_transform(make_cylinder(0.04, 1.0), translation(Vec3(x, 0.0, 0))));
+    const SdfNodePtr plate = make_difference(plate_parts);
+    EXPECT_EQ(genera(mesh_of(plate, false, st)), std::vector<int>{0});  // the holes closed
+    const MeshReport drilled = mesh_of(plate, true, st);
+    EXPECT_TRUE(drilled.validity.valid) << validity_summary(drilled);
+    EXPECT_EQ(genera(drilled), std::vector<int>{3});
+    EXPECT_EQ(st.thin_tunnels, 3u);
+
+    // Grooves narrower than a voxel (a comb of slots 0.08 wide cut half-way into a block) are not holes: no
+    // loop is made across or along them.
+    std::vector<SdfNodePtr> comb_parts = {make_box(Vec3(2.0, 1.0, 1.0))};
+    for (double x : {-0.5, 0.0, 0.5}) comb_parts.push_back(make_transform(make_box(Vec3(0.08, 2.0, 1.0)), translation(Vec3(x, 0.0, 0.5))));
+    const MeshReport comb = mesh_of(make_difference(comb_parts), true, st);
+    EXPECT_TRUE(comb.validity.valid) << validity_summary(comb);
+    EXPECT_EQ(genera(comb), std::vector<int>{0});
 }
 
 namespace {

@@ -18,27 +18,12 @@
 #include "rangequad/core/union_find.h"
 #include "rangequad/quad/quad_valence_fix.h"
 #include "rangequad/quad/self_intersections.h"
+#include "voxel_grid.h"
 
 namespace rangequad {
 namespace {
 
-// The voxel grid: voxel (i, j, k) has its centre at origin + (i + 1/2, j + 1/2, k + 1/2) h; grid point
-// (i, j, k) (a voxel corner) sits at origin + (i, j, k) h.
-struct Grid {
-    Vec3 origin = Vec3::Zero();
-    double h = 1.0;
-    int n[3] = {0, 0, 0};
-    size_t voxel(int i, int j, int k) const { return size_t(i) + size_t(n[0]) * (size_t(j) + size_t(n[1]) * size_t(k)); }
-    uint64_t point(int i, int j, int k) const {
-        return uint64_t(i) + uint64_t(n[0] + 1) * (uint64_t(j) + uint64_t(n[1] + 1) * uint64_t(k));
-    }
-    Vec3 centre(int i, int j, int k) const { return origin + h * Vec3(i + 0.5, j + 0.5, k + 0.5); }
-    Vec3 point_position(uint64_t id) const {
-        const uint64_t nx = uint64_t(n[0] + 1), ny = uint64_t(n[1] + 1);
-        return origin + h * Vec3(double(id % nx), double((id / nx) % ny), double(id / (nx * ny)));
-    }
-    size_t voxel_count() const { return size_t(n[0]) * size_t(n[1]) * size_t(n[2]); }
-};
+using voxel::Grid;
 
 // Inside by the parity of the hits in front of a point, voted over the orthographic views.
 class HitParity {
@@ -84,112 +69,6 @@ struct Face {
     Vec3 crossing = Vec3::Zero();     // where the segment between the two voxel centres meets the surface
     Vec3 centre = Vec3::Zero();       // the face's centre
 };
-
-// Parts of the solid thinner than a voxel (a tail, a horn tip, a spoke) can miss every voxel centre along a
-// stretch, which cuts the voxel solid into pieces the true solid does not have. Outside voxels that hold some
-// of the solid (an inside point among 8 samples at their octant centres: "thin" voxels) mark where such a
-// part runs; chains of them that join two pieces become inside, shortest chains first, until every piece
-// reachable that way is joined (a Kruskal forest over the pieces, bridges measured in voxels). Pieces no chain
-// reaches stay apart: they are apart in the solid too, or closer than the grid can tell. Needs the distance
-// (the samples and the choice of voxels near the surface). Returns the number of voxels made inside; their
-// distances are set just inside, so the crossings of their faces lie near the chain's axis.
-size_t join_thin_parts(const Grid& g, const SceneSource& surface, std::vector<uint8_t>& inside, std::vector<float>& distance) {
-    const size_t count = g.voxel_count();
-    auto coords = [&](size_t v, int c[3]) {
-        c[0] = int(v % size_t(g.n[0]));
-        c[1] = int((v / size_t(g.n[0])) % size_t(g.n[1]));
-        c[2] = int(v / (size_t(g.n[0]) * size_t(g.n[1])));
-    };
-    auto for_each_face_neighbour = [&](size_t v, auto&& visit) {
-        int c[3];
-        coords(v, c);
-        for (int a = 0; a < 3; ++a)
-            for (int s = -1; s <= 1; s += 2) {
-                int d[3] = {c[0], c[1], c[2]};
-                d[a] += s;
-                // The outer two layers stay outside (see the caller).
-                if (d[a] < 2 || d[a] >= g.n[a] - 2) continue;
-                visit(g.voxel(d[0], d[1], d[2]));
-            }
-    };
-    // Pieces: face-connected inside parts.
-    std::vector<uint32_t> label(count, UINT32_MAX);
-    uint32_t pieces = 0;
-    {
-        std::vector<size_t> stack;
-        for (size_t v0 = 0; v0 < count; ++v0) {
-            if (!inside[v0] || label[v0] != UINT32_MAX) continue;
-            label[v0] = pieces;
-            stack.assign(1, v0);
-            while (!stack.empty()) {
-                const size_t v = stack.back();
-                stack.pop_back();
-                for_each_face_neighbour(v, [&](size_t w) {
-                    if (inside[w] && label[w] == UINT32_MAX) label[w] = pieces, stack.push_back(w);
-                });
-            }
-            ++pieces;
-        }
-    }
-    if (pieces < 2) return 0;
-    // Thin voxels: outside, within reach of the surface, with an inside octant sample.
-    std::vector<uint8_t> thin(count, 0);
-    const double reach = 0.5 * std::sqrt(3.0) * g.h;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t v = r.begin(); v != r.end(); ++v) {
-            if (inside[v] || !(distance[v] < reach)) continue;
-            int c[3];
-            coords(v, c);
-            if (c[0] < 2 || c[1] < 2 || c[2] < 2 || c[0] >= g.n[0] - 2 || c[1] >= g.n[1] - 2 || c[2] >= g.n[2] - 2) continue;
-            const Vec3 centre = g.centre(c[0], c[1], c[2]);
-            for (int o = 0; o < 8 && !thin[v]; ++o) {
-                const Vec3 q = centre + 0.25 * g.h * Vec3((o & 1) ? 1 : -1, (o & 2) ? 1 : -1, (o & 4) ? 1 : -1);
-                if (surface.signed_distance(q) < 0.0) thin[v] = 1;
-            }
-        }
-    });
-    // Grow every piece through thin voxels at once (breadth first, in voxel order: deterministic); where two
-    // fronts meet, a bridge between their pieces of length (steps from one + steps from the other + 1).
-    std::vector<uint32_t> from(count, UINT32_MAX);  // the thin voxel's predecessor (a piece voxel or a thin one)
-    std::vector<uint32_t> steps(count, 0);
-    std::vector<size_t> front, next;
-    for (size_t v = 0; v < count; ++v)
-        if (inside[v]) front.push_back(v);
-    struct Bridge {
-        uint32_t length;
-        size_t a, b;  // adjacent voxels reached from two different pieces
-    };
-    std::vector<Bridge> bridges;
-    while (!front.empty()) {
-        next.clear();
-        for (size_t v : front)
-            for_each_face_neighbour(v, [&](size_t w) {
-                if (label[w] == UINT32_MAX && thin[w]) {
-                    label[w] = label[v];
-                    from[w] = uint32_t(v);
-                    steps[w] = steps[v] + 1;
-                    next.push_back(w);
-                } else if (label[w] != UINT32_MAX && label[w] != label[v]) {
-                    bridges.push_back({steps[v] + steps[w], v, w});
-                }
-            });
-        front.swap(next);
-    }
-    std::stable_sort(bridges.begin(), bridges.end(), [](const Bridge& x, const Bridge& y) { return x.length < y.length; });
-    UnionFind joined(pieces);
-    size_t made = 0;
-    for (const Bridge& b : bridges) {
-        if (joined.find(label[b.a]) == joined.find(label[b.b])) continue;
-        joined.unite(label[b.a], label[b.b]);
-        for (size_t end : {b.a, b.b})
-            for (size_t v = end; !inside[v]; v = from[v]) {
-                inside[v] = 1;
-                distance[v] = float(-0.1 * g.h);
-                ++made;
-            }
-    }
-    return made;
-}
 
 // Where the feature snapping put a vertex: free (0 planes), on an edge (2: it may slide along `along`) or on a
 // corner (3: it stays).
@@ -513,7 +392,15 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         for (int j = 0; j < g.n[1]; ++j)
             for (int i = 0; i < g.n[0]; ++i)
                 if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1) inside[g.voxel(i, j, k)] = 0;
-    if (from_distance && options.join_thin_parts) st.thin_voxels = join_thin_parts(g, *surface, inside, distance);
+    if (from_distance && (options.join_thin_parts || options.keep_thin_handles)) {
+        const std::vector<uint8_t> octants = voxel::octant_masks(g, *surface, inside, distance);
+        if (options.join_thin_parts) st.thin_voxels = voxel::join_thin_parts(g, octants, inside, distance);
+        if (options.keep_thin_handles) {
+            const voxel::SubvoxelTopologyStats t = voxel::keep_subvoxel_handles(g, octants, inside, distance);
+            st.thin_handles = t.handles, st.handle_voxels = t.handle_voxels;
+            st.thin_tunnels = t.tunnels, st.tunnel_voxels = t.tunnel_voxels;
+        }
+    }
     // Two inside voxels meeting along an edge only (the other two around it outside) would put four faces
     // on that edge. The outside voxel nearer the surface of the two joins the inside, so the solids that
     // touch there become one (the union of touching parts); repeated until no such edge is left (the

@@ -23,7 +23,9 @@
 //    that (neighbours collapsing onto a sharp edge, thin walls), their vertices go back to the surface-nets
 //    places; if faces still cross with the changed connectivity (whose surface-nets places, unlike the
 //    staircase's, are not each inside their own cell), the whole step is redone on the staircase.
-// The genus is that of the face-connected voxel solid: features thinner than a voxel are lost or cut, and
+// The genus is that of the face-connected voxel solid, after the octant samples (the solid at twice the
+// resolution) have joined thin parts and kept the loops of thin bars and narrow holes: features thinner than
+// half a voxel can still be lost or cut, and
 // sharp edges are only as sharp as the closest-point moves (or keep_features) make them. Deterministic
 // (independent of the thread count).
 #include <cstddef>
@@ -76,6 +78,11 @@ struct VoxelQuadOptions {
     // centres: outside voxels holding some of the solid (at one of 8 octant samples) become inside along the
     // shortest chains between pieces. Needs a source with a distance.
     bool join_thin_parts = true;
+    // Keep the loops that parts and holes thinner than a voxel make (a window's mullion, a hole drilled
+    // through a plate) where they miss the voxel centres: chains of voxels that the octant samples show as
+    // solid (or as empty) switch sides when that gives the solid a handle (or a tunnel) whose ends are far
+    // apart around it. Needs a source with a distance.
+    bool keep_thin_handles = true;
     // Inside parts (face-connected) of fewer voxels than this are dropped as specks below the resolution,
     // unless they are the largest part, and enclosed outside parts (bubbles) that small are filled; 0 or 1
     // keeps everything.
@@ -92,6 +99,8 @@ struct VoxelQuadStats {
     size_t dropped_parts = 0, dropped_voxels = 0;  // specks below min_part_voxels
     size_t filled_bubbles = 0, bubble_voxels = 0;  // enclosed outside parts below min_part_voxels, filled
     size_t thin_voxels = 0;     // outside voxels taken inside to join the pieces of thin parts
+    size_t thin_handles = 0, handle_voxels = 0;  // loops of thin parts kept (keep_thin_handles), and their voxels
+    size_t thin_tunnels = 0, tunnel_voxels = 0;  // narrow holes kept open, and the voxels taken out for them
     size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t diagonal_collapses = 0, edge_rotations = 0;  // connectivity fixes kept

@@ -1,0 +1,58 @@
+#pragma once
+// Internal to the voxel quads (voxel_quads.h): the voxel grid, and the steps that fix the voxel solid's
+// topology where features are thinner than a voxel (voxel_thin_features.cpp). Not part of the public API.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "rangequad/core/geometry.h"
+#include "rangequad/scene/scene_source.h"
+
+namespace rangequad::voxel {
+
+// Voxel (i, j, k) has its centre at origin + (i + 1/2, j + 1/2, k + 1/2) h; grid point (i, j, k) (a voxel
+// corner) sits at origin + (i, j, k) h. The outer two layers of voxels are always outside.
+struct Grid {
+    Vec3 origin = Vec3::Zero();
+    double h = 1.0;
+    int n[3] = {0, 0, 0};
+    size_t voxel(int i, int j, int k) const { return size_t(i) + size_t(n[0]) * (size_t(j) + size_t(n[1]) * size_t(k)); }
+    void coords(size_t v, int c[3]) const {
+        c[0] = int(v % size_t(n[0]));
+        c[1] = int((v / size_t(n[0])) % size_t(n[1]));
+        c[2] = int(v / (size_t(n[0]) * size_t(n[1])));
+    }
+    // Not in the outer two layers (which stay outside).
+    bool interior(const int c[3]) const {
+        return c[0] >= 2 && c[1] >= 2 && c[2] >= 2 && c[0] < n[0] - 2 && c[1] < n[1] - 2 && c[2] < n[2] - 2;
+    }
+    uint64_t point(int i, int j, int k) const {
+        return uint64_t(i) + uint64_t(n[0] + 1) * (uint64_t(j) + uint64_t(n[1] + 1) * uint64_t(k));
+    }
+    Vec3 centre(int i, int j, int k) const { return origin + h * Vec3(i + 0.5, j + 0.5, k + 0.5); }
+    Vec3 point_position(uint64_t id) const {
+        const uint64_t nx = uint64_t(n[0] + 1), ny = uint64_t(n[1] + 1);
+        return origin + h * Vec3(double(id % nx), double((id / nx) % ny), double(id / (nx * ny)));
+    }
+    size_t voxel_count() const { return size_t(n[0]) * size_t(n[1]) * size_t(n[2]); }
+};
+
+// Which of a voxel's 8 octant centres (at +-h/4 from its centre; bit o: +x if o & 1, +y if o & 2, +z if o & 4)
+// are inside the solid: the solid sampled at twice the grid's resolution. Sampled only where the voxel is
+// within reach of the surface (|distance| below half its diagonal); elsewhere all octants take the centre's side.
+std::vector<uint8_t> octant_masks(const Grid& g, const SceneSource& surface, const std::vector<uint8_t>& inside,
+                                  const std::vector<float>& distance);
+
+// Pieces of parts thinner than a voxel joined (see voxel_thin_features.cpp). Returns the voxels made inside.
+size_t join_thin_parts(const Grid& g, const std::vector<uint8_t>& octants, std::vector<uint8_t>& inside, std::vector<float>& distance);
+
+struct SubvoxelTopologyStats {
+    size_t handles = 0, handle_voxels = 0;  // thin bars kept: chains made inside that each close a loop
+    size_t tunnels = 0, tunnel_voxels = 0;  // narrow holes kept: chains made outside that each open one
+};
+
+// Handles and tunnels the finer sampling sees but the voxel centres miss, restored (see voxel_thin_features.cpp).
+SubvoxelTopologyStats keep_subvoxel_handles(const Grid& g, const std::vector<uint8_t>& octants, std::vector<uint8_t>& inside,
+                                            std::vector<float>& distance);
+
+}  // namespace rangequad::voxel
