@@ -139,6 +139,23 @@ void write_text_file(const std::string& path, const std::string& text) {
     });
 }
 
+// CLI11's PositiveNumber and NonNegativeNumber name the largest double in their message ("not in range
+// 0.000000 to 1797693...") : these say what is wrong in words.
+const CLI::Validator kPositive(
+    [](std::string& text) {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !(v > 0.0) || !std::isfinite(v)) return "must be a positive number, got " + text;
+        return std::string();
+    },
+    "POSITIVE");
+const CLI::Validator kNonNegative(
+    [](std::string& text) {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !(v >= 0.0) || !std::isfinite(v)) return "must be 0 or more, got " + text;
+        return std::string();
+    },
+    "NONNEGATIVE");
+
 void print_summary(const RangeImageSet& set) {
     size_t covered = 0, pixels = 0;
     for (const auto& v : set.views) covered += v.covered_pixel_count(), pixels += v.pixel_count();
@@ -155,7 +172,7 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
         ->check(CLI::Range(2, 16384));
     cmd->add_option("--margin", a.margin, "Border around the bounds, relative to the longest side (default 0.05)")
         ->check(CLI::Range(0.0, 10.0));
-    cmd->add_option("--max-hits", a.max_hits, "Keep at most this many hits per pixel (0: all)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--max-hits", a.max_hits, "Keep at most this many hits per pixel (0: all)")->check(kNonNegative);
     cmd->add_option("--grid", a.grid, ".vdb input: the grid's name (default: the first float grid)");
     cmd->add_option("--iso", a.iso, ".vdb input: iso value of a scalar (non level set) grid");
     cmd->add_option("--inside", a.inside, ".vdb input: which side of the iso value is inside")
@@ -188,8 +205,8 @@ void add_atlas_options(CLI::App* cmd, AtlasArgs& a) {
 }
 
 void add_quad_size_options(CLI::App* cmd, double& quad_size, double& quads) {
-    auto* h = cmd->add_option("--quad-size", quad_size, "Edge length of the output quads, in scene units")->check(CLI::PositiveNumber);
-    cmd->add_option("--quads", quads, "Approximate number of quads (default 3000)")->check(CLI::PositiveNumber)->excludes(h);
+    auto* h = cmd->add_option("--quad-size", quad_size, "Edge length of the output quads, in scene units")->check(kPositive);
+    cmd->add_option("--quads", quads, "Approximate number of quads (default 3000)")->check(kPositive)->excludes(h);
 }
 
 void add_view_selection_option(CLI::App* cmd, double& angle) {
@@ -884,7 +901,7 @@ int main(int argc, char** argv) {
     param->add_option("-o,--output", pma.output, "Write the range images with per-sample U, V channels (.exr)");
     param->add_option("--stats", pma.stats, "Write statistics (unknowns, integer variables, quality) as JSON");
     param->add_option("--omega", pma.omega, "Weight of the consistency penalty between overlapping images (default 300)")
-        ->check(CLI::PositiveNumber);
+        ->check(kPositive);
     param->add_flag("--relaxed", pma.relaxed, "Skip the integer rounding (diagnosis: the continuous solution)");
     param->add_flag("-v,--verbose", pma.verbose, "Print timings per stage");
 
@@ -931,7 +948,7 @@ int main(int argc, char** argv) {
     preview->add_option("--tile", pa.tile, "Tile size in pixels (default 160, meshes 480)")->check(CLI::Range(16, 4096))
         ->each([&](const std::string&) { pa.tile_set = true; });
     preview->add_option("--views", pa.views, "Meshes: directions drawn side by side (1-4, default 3)")->check(CLI::Range(1, 4));
-    preview->add_option("--layers", pa.layers, "Layers shown per view (0: all)")->check(CLI::NonNegativeNumber);
+    preview->add_option("--layers", pa.layers, "Layers shown per view (0: all)")->check(kNonNegative);
 
     CheckArgs ca;
     CLI::App* check = add_check_command(app, ca);

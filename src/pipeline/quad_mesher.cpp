@@ -88,9 +88,13 @@ QuadMeshResult mesh_quads(const RangeImageSet& set, const SceneSource* surface, 
         out.mesh = voxel_quad_mesh(set, surface, vo, &out.voxel);
     } catch (const InputError& e) {
         if (out.fallback_reason.empty()) throw;
-        // Range images that bound no solid (one scan, a terrain): say what to do.
+        // Range images that bound no solid (one scan, a terrain, with no distance to tell inside from outside
+        // and no orthographic views whose hits' parity would): say what to do.
+        bool orthographic = false;
+        for (const RangeView& view : set.views) orthographic = orthographic || view.camera.projection == Projection::Orthographic;
+        const bool no_inside_test = !(surface && surface->has_distance()) && !orthographic;
         throw InputError(std::string(e.what()) + "; the fallback was needed because " + out.fallback_reason +
-                         ": if the surface is meant to stay open (a single scan, a terrain), use --open");
+                         (no_inside_test ? ": if the surface is meant to stay open (a single scan, a terrain), use --open" : ""));
     }
     out.method_used = MeshMethod::Voxel;
     out.seconds_voxel = seconds_since(t);

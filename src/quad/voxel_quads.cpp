@@ -364,7 +364,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         if (cells > double(options.max_voxels_per_axis))
             throw InputError("voxel quads: " + std::to_string(long(cells)) + " voxels along an axis (voxel size " +
                              std::to_string(g.h) + "), above the limit of " + std::to_string(options.max_voxels_per_axis) +
-                             ": use a larger quad size");
+                             ": ask for fewer quads (--quads) or larger ones (--quad-size)");
         g.n[a] = int(cells);
         st.grid[a] = g.n[a];
     }
