@@ -293,3 +293,55 @@ TEST_F(Cli, MeshByVoxelQuadsIsValidAndSaysSo) {
     EXPECT_NE(open.err.find("--method voxel"), std::string::npos) << open.err;
     EXPECT_FALSE(fs::exists(path("u.obj")));
 }
+
+// --log writes one JSON object per line: the start with the arguments, the stages as they start (in order:
+// rendering progress up to all views, then the voxel quads, then the check), and the end with the exit code;
+// on a failure the end carries the error the terminal shows, and the exit code matches the process's.
+TEST_F(Cli, LogIsJsonLinesFromStartToEndWithTheExitCode) {
+    auto read_log = [&](const std::string& name) {
+        std::ifstream in(path(name));
+        std::vector<nlohmann::json> events;
+        for (std::string line; std::getline(in, line);) events.push_back(nlohmann::json::parse(line));
+        return events;
+    };
+    write("ball.json", R"({"root": {"type": "sphere", "radius": 1}})");
+    const CliRun ok = run("--log " + path("ok.jsonl") + " mesh " + path("ball.json") + " --quads 200 --method voxel -q -o " + path("ball.obj"));
+    ASSERT_EQ(ok.code, 0) << ok.err;
+    const std::vector<nlohmann::json> events = read_log("ok.jsonl");
+    ASSERT_GE(events.size(), 4u);
+    EXPECT_EQ(events.front()["event"], "start");
+    EXPECT_EQ(events.back()["event"], "end");
+    EXPECT_EQ(events.back()["exit"], 0);
+    EXPECT_FALSE(events.back().contains("error"));
+    std::vector<std::string> stages;
+    int rendered = 0, views = 0;
+    double t = 0.0;
+    for (const auto& e : events) {
+        EXPECT_GE(e["t"].get<double>(), t);  // in time order
+        t = e["t"].get<double>();
+        if (e["event"] == "stage") stages.push_back(e["stage"]);
+        if (e["event"] == "progress") rendered = e["done"], views = e["all"];
+    }
+    EXPECT_EQ(stages, (std::vector<std::string>{"voxel quads", "check"}));
+    EXPECT_GT(views, 0);
+    EXPECT_EQ(rendered, views);
+
+    const CliRun bad = run("--log " + path("bad.jsonl") + " mesh " + path("missing.json") + " -q -o " + path("x.obj"));
+    EXPECT_EQ(bad.code, 2);
+    const std::vector<nlohmann::json> failed = read_log("bad.jsonl");
+    ASSERT_EQ(failed.size(), 2u);
+    EXPECT_EQ(failed.back()["exit"], 2);
+    EXPECT_NE(bad.err.find(failed.back()["error"].get<std::string>()), std::string::npos) << bad.err;
+}
+
+// Numbers out of range are refused in words, naming the option (not with the largest double as the bound).
+TEST_F(Cli, NonPositiveQuadCountOrSizeIsRefusedInWords) {
+    write("ball.json", R"({"root": {"type": "sphere", "radius": 1}})");
+    for (const std::string option : {"--quads 0", "--quad-size -1", "--quads abc"}) {
+        const CliRun r = run("mesh " + path("ball.json") + " " + option + " -o " + path("ball.obj"));
+        EXPECT_EQ(r.code, 2) << option;
+        EXPECT_NE(r.err.find("must be a positive number"), std::string::npos) << option << ": " << r.err;
+        EXPECT_EQ(r.err.find("179769"), std::string::npos) << r.err;
+        EXPECT_FALSE(fs::exists(path("ball.obj")));
+    }
+}

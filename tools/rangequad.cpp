@@ -39,6 +39,39 @@ using namespace rangequad;
 
 namespace {
 
+// `--log FILE` (or `-` for stderr): a JSON Lines record of the run for scripts, one object per line, flushed as
+// written, each with "t" (seconds since the start): {"event": "start", "argv": [...]}, {"event": "stage",
+// "stage": ...} as each pipeline stage starts, {"event": "progress", "stage": "rendering", "done": k, "all": n},
+// and last {"event": "end", "exit": code} with "error" when the run failed. Independent of -q and the terminal.
+class RunLog {
+public:
+    void open(const std::string& path) {
+        if (path == "-") {
+            file_ = stderr;
+        } else {
+            file_ = std::fopen(path.c_str(), "w");
+            if (!file_) throw IoError(path + ": cannot write the log file");
+            owned_ = true;
+        }
+    }
+    ~RunLog() {
+        if (owned_) std::fclose(file_);
+    }
+    bool active() const { return file_ != nullptr; }
+    void write(nlohmann::json event) {
+        if (!file_) return;
+        event["t"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        std::fprintf(file_, "%s\n", event.dump().c_str());
+        std::fflush(file_);
+    }
+
+private:
+    std::FILE* file_ = nullptr;
+    bool owned_ = false;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+RunLog run_log;
+
 // Where the range images come from: a scene rendered with these settings, or range images read from files.
 struct InputArgs {
     std::string input;
@@ -273,8 +306,11 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
                         "about %.0f samples; --resolution sets it)\n",
                         ao.resolution, h, area, area / (h * h), m.pixels_per_quad, m.expected_samples);
     }
-    if (!a.quiet && isatty(fileno(stderr))) {
-        ao.progress = [](int done, int all) {
+    const bool show = !a.quiet && isatty(fileno(stderr));
+    if (show || run_log.active()) {
+        ao.progress = [show](int done, int all) {
+            run_log.write({{"event", "progress"}, {"stage", "rendering"}, {"done", done}, {"all", all}});
+            if (!show) return;
             std::fprintf(stderr, "\rrendering views %d/%d", done, all);
             if (done == all) std::fprintf(stderr, "\n");
         };
@@ -420,9 +456,12 @@ nlohmann::json param_stats_json(const ParametrizedAtlas& r, double seconds_acqui
 
 // On a terminal, one line per pipeline stage as it starts, with the time since the first one.
 std::function<void(const std::string&)> stage_progress(bool quiet) {
-    if (quiet || !isatty(fileno(stderr))) return nullptr;
+    const bool show = !quiet && isatty(fileno(stderr));
+    if (!show && !run_log.active()) return nullptr;
     const auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
-    return [start](const std::string& stage) {
+    return [start, show](const std::string& stage) {
+        run_log.write({{"event", "stage"}, {"stage", stage}});
+        if (!show) return;
         const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
         std::fprintf(stderr, "[%7.1f s] %s\n", t, stage.c_str());
     };
@@ -872,6 +911,10 @@ int main(int argc, char** argv) {
     int threads = 0;
     app.add_option("--threads", threads, "Worker threads (default: all cores); results do not depend on it")
         ->check(CLI::Range(1, 1024));
+    std::string log_path;
+    app.add_option("--log", log_path,
+                   "Write a JSON Lines log of the run (start, stages, rendering progress, end with the exit code and "
+                   "any error) to this file, '-' for stderr; for scripts (works with -q)");
 
     RenderArgs ra;
     CLI::App* render = app.add_subcommand(
@@ -971,30 +1014,44 @@ int main(int argc, char** argv) {
 
     std::unique_ptr<tbb::global_control> limit;
     if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
-    try {
-        if (*render) return run_render(ra);
-        if (*field) return run_field(fa);
-        if (*param) return run_param(pma);
-        if (*mesh) return run_mesh(ma);
-        if (*info) return run_info(info_input, info_json);
-        if (*preview) return run_preview(pa);
-        if (*check) return run_check(ca);
-        if (*regress) return run_regress(rga);
-    } catch (const InputError& e) {
-        std::fprintf(stderr, "rangequad: error: %s\n", e.what());
-        return 2;
-    } catch (const IoError& e) {
-        std::fprintf(stderr, "rangequad: error: %s\n", e.what());
-        return 2;
-    } catch (const SolverError& e) {
-        std::fprintf(stderr, "rangequad: error: %s\n", e.what());
+    // Runs the chosen command; every failure becomes a message and an exit code (2: the input or the files,
+    // 1: the solve or an internal error).
+    auto run = [&](std::string& error) -> int {
+        auto fail = [&](int code, const std::string& kind, const char* what) {
+            error = what;
+            std::fprintf(stderr, "rangequad: %s: %s\n", kind.c_str(), what);
+            return code;
+        };
+        try {
+            if (!log_path.empty()) {
+                run_log.open(log_path);
+                run_log.write({{"event", "start"}, {"argv", std::vector<std::string>(argv, argv + argc)}});
+            }
+            if (*render) return run_render(ra);
+            if (*field) return run_field(fa);
+            if (*param) return run_param(pma);
+            if (*mesh) return run_mesh(ma);
+            if (*info) return run_info(info_input, info_json);
+            if (*preview) return run_preview(pa);
+            if (*check) return run_check(ca);
+            if (*regress) return run_regress(rga);
+        } catch (const InputError& e) {
+            return fail(2, "error", e.what());
+        } catch (const IoError& e) {
+            return fail(2, "error", e.what());
+        } catch (const SolverError& e) {
+            return fail(1, "error", e.what());
+        } catch (const std::bad_alloc&) {
+            return fail(1, "internal error", "out of memory");
+        } catch (const std::exception& e) {
+            return fail(1, "internal error", e.what());
+        }
         return 1;
-    } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "rangequad: internal error: out of memory\n");
-        return 1;
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "rangequad: internal error: %s\n", e.what());
-        return 1;
-    }
-    return 1;
+    };
+    std::string error;
+    const int code = run(error);
+    nlohmann::json end = {{"event", "end"}, {"exit", code}};
+    if (!error.empty()) end["error"] = error;
+    run_log.write(end);
+    return code;
 }
