@@ -638,6 +638,22 @@ TEST(PreviewPng, ContactSheetPixels) {
     EXPECT_EQ(depth.at(70, 26)[0], 77);   // farthest: 1 - 0.7 of full
 
     expect_error<rq::InputError>([&] { rq::write_png_rgb(path, 2, 2, std::vector<uint8_t>(5)); }, {"write_png_rgb"});
+
+    // Six views of two layers: blocks of two tiles, ceil(sqrt(1.5 x 6 / 2)) = 3 to a row with a gap between
+    // blocks, two rows; the fifth view's block starts the second row's second place.
+    rq::RangeImageSet six;
+    for (int i = 0; i < 6; ++i) {
+        six.views.push_back(set.views[0]);
+        six.views.back().view_index = i;
+    }
+    options.shading = rq::PreviewShading::Normal;
+    rq::write_preview_png(six, path, options);
+    const DecodedPng grid = decode_png(path);
+    EXPECT_EQ(grid.width, 4 + 3 * (2 * 36 + 4) - 4);
+    EXPECT_EQ(grid.height, 4 + 2 * 36);
+    const int x5 = 4 + (2 * 36 + 4), y5 = 4 + 36;  // view 4's block
+    const uint8_t* p = grid.at(x5 + 26, y5 + 22);
+    EXPECT_EQ((std::vector<int>{p[0], p[1], p[2]}), (std::vector<int>{128, 128, 255}));
 }
 
 TEST(PreviewPng, ParametricCheckerboard) {

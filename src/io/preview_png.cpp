@@ -1,8 +1,9 @@
 // PNG contact sheets of range image sets, and the small PNG encoder behind them (zlib deflate, filter 0).
 //
-// Sheet layout: one row per view, one tile per layer 0 .. max_layers - 1, each tile the range image
-// resampled (nearest) so that its longer side is tile_size, centred in a tile_size square cell with a
-// 4-pixel gap. Normal shading shows the world normal as RGB = (n + 1) / 2; a view without stored normals
+// Sheet layout: one block per view, one tile per layer 0 .. max_layers - 1 side by side in it, the blocks in
+// rows of about sqrt(1.5 x views / layers) so the sheet is about 3:2 across (26 views of one layer: 7 x 4),
+// in view order, an extra gap between blocks. Each tile is the range image resampled (nearest) so that its
+// longer side is tile_size, centred in a tile_size square cell with a 4-pixel gap. Normal shading shows the world normal as RGB = (n + 1) / 2; a view without stored normals
 // gets normals estimated from neighbouring samples of the same layer (central differences of the world
 // points, oriented towards the camera). Depth shading is a grey ramp, near = light, over that view's depth
 // range. A view with parametric coordinates gets the checkerboard of their integer grid: a sample whose cell
@@ -235,9 +236,15 @@ void write_preview_png(const RangeImageSet& set, const std::string& path, const 
         columns = std::max(columns, layers[i]);
     }
     const int cell = options.tile_size + kGap;
-    Canvas canvas(kGap + columns * cell, kGap + int(set.views.size()) * cell);
-    for (size_t i = 0; i < set.views.size(); ++i)
-        for (int k = 0; k < layers[i]; ++k) draw_tile(canvas, set.views[i], k, set.views[i].view_index, options, kGap + k * cell, kGap + int(i) * cell);
+    const int views = int(set.views.size());
+    const int per_row = std::clamp(int(std::ceil(std::sqrt(1.5 * views / columns))), 1, views);
+    const int rows = (views + per_row - 1) / per_row;
+    const int block = columns * cell + kGap;  // a view's tiles and the gap after them
+    Canvas canvas(kGap + per_row * block - kGap, kGap + rows * cell);
+    for (int i = 0; i < views; ++i) {
+        const int x0 = kGap + (i % per_row) * block, y0 = kGap + (i / per_row) * cell;
+        for (int k = 0; k < layers[size_t(i)]; ++k) draw_tile(canvas, set.views[size_t(i)], k, set.views[size_t(i)].view_index, options, x0 + k * cell, y0);
+    }
     write_png_rgb(path, canvas.width(), canvas.height(), canvas.rgb());
 }
 

@@ -19,7 +19,7 @@ struct PreviewOptions {
     bool uv_checkerboard = true;
 };
 
-// One tile per range image (view, layer), views as rows, labelled by view and layer index; missing samples
+// One tile per range image (view, layer), a view's layers side by side, the views in rows (about 3:2 across), labelled by view and layer index; missing samples
 // are drawn in a neutral background colour, samples with NaN uv without the checkerboard. Written
 // atomically. Throws IoError.
 void write_preview_png(const RangeImageSet& set, const std::string& path, const PreviewOptions& options = {});
