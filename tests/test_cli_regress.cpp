@@ -65,7 +65,7 @@ std::string wrong_torus() {
 }  // namespace
 
 TEST_F(RegressCli, FastSubsetOfTheSceneLibraryPasses) {
-    const CliResult r = run("--threads 2 regress --fast " + std::string(RQ_SCENES_DIR) + " --out " + path("out"));
+    const CliResult r = run("--threads 2 regress --fast --previews " + std::string(RQ_SCENES_DIR) + " --out " + path("out"));
     EXPECT_EQ(r.code, 0) << r.out << r.err;
     const auto j = nlohmann::json::parse(read(path("out/regress.json")));
     ASSERT_GE(j["scenes"].size(), 2u) << r.out;
@@ -77,6 +77,10 @@ TEST_F(RegressCli, FastSubsetOfTheSceneLibraryPasses) {
         // The mesh it wrote is valid for `rangequad check` too.
         const std::string mesh = s["figures"]["mesh"];
         EXPECT_EQ(run("check -q " + mesh).code, 0) << mesh;
+        // Its picture is a PNG beside it, shown in the Markdown table by file name.
+        const std::string picture = s["figures"]["preview"];
+        EXPECT_EQ(read(picture).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << picture;
+        EXPECT_NE(read(path("out/regress.md")).find("](" + std::filesystem::path(picture).filename().string() + ")"), std::string::npos);
     }
     EXPECT_NE(read(path("out/regress.md")).find("| **PASS** |"), std::string::npos);
 }

@@ -836,6 +836,7 @@ struct RegressArgs {
     bool fast = false;
     bool update = false;
     bool quiet = false;
+    bool previews = false;
 };
 
 CLI::App* add_regress_command(CLI::App& app, RegressArgs& a) {
@@ -849,6 +850,7 @@ CLI::App* add_regress_command(CLI::App& app, RegressArgs& a) {
                   "Rewrite the stored expectations from the current results (after a deliberate change), showing the diff");
     cmd->add_option("--out", a.out, "Folder for the table (regress.json, regress.md) and the meshes (default out/regress)");
     cmd->add_flag("-q,--quiet", a.quiet, "Print only the table's failures and the summary");
+    cmd->add_flag("--previews", a.previews, "Also a picture of each mesh (NAME.png beside it), shown in regress.md");
     return cmd;
 }
 
@@ -862,6 +864,7 @@ int run_regress(const RegressArgs& a) {
                          ": a folder's scenes need a \"regress\" block or a NAME.regress.json sidecar (scenes/README.md)");
     RegressionRunOptions ro;
     ro.output_folder = a.out;
+    ro.previews = a.previews;
     const bool tty = isatty(fileno(stderr));
     size_t index = 0;
     if (tty && !a.quiet)

@@ -12,6 +12,7 @@
 #include "rangequad/pipeline/pipeline.h"
 #include "rangequad/pipeline/quad_mesher.h"
 #include "rangequad/pipeline/regression.h"
+#include "rangequad/io/mesh_preview.h"
 #include "rangequad/scene/load_scene.h"
 
 namespace rangequad {
@@ -142,6 +143,14 @@ RegressionResult run_regression_scene(const RegressionScene& scene, const Regres
                 const std::string path = (std::filesystem::path(options.output_folder) / (file_safe(scene.name) + ".obj")).string();
                 write_poly_mesh(m.mesh, path);
                 f.mesh_path = path;
+                if (options.previews && m.mesh.face_count() > 0) {
+                    const std::string picture = (std::filesystem::path(options.output_folder) / (file_safe(scene.name) + ".png")).string();
+                    MeshPreviewOptions po;
+                    po.tile_size = 320;
+                    po.views = 2;
+                    write_mesh_preview_png(m.mesh, picture, po);
+                    f.preview_path = picture;
+                }
             }
         } catch (const std::bad_alloc&) {
             f.error = "out of memory";

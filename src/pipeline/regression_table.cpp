@@ -1,4 +1,5 @@
 // The regression table as terminal text, Markdown and JSON.
+#include <filesystem>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -100,6 +101,15 @@ std::string regression_table_markdown(const std::vector<RegressionResult>& resul
              c.genus + " | " + c.sing + " | " + c.angles + " | " + c.good + " | " + c.dist + " | " + c.seconds + " | **" +
              c.result + "** | " + escape(c.why) + " |\n";
     }
+    // The pictures, when the run made them (beside this file: linked by file name).
+    bool pictures = false;
+    for (const auto& r : results) {
+        if (r.figures.preview_path.empty()) continue;
+        if (!pictures) s += "\n## Meshes\n";
+        pictures = true;
+        const std::string file = std::filesystem::path(r.figures.preview_path).filename().string();
+        s += "\n### " + escape(r.scene.name) + " (" + cells(r).result + ")\n\n![" + escape(r.scene.name) + "](" + file + ")\n";
+    }
     return s;
 }
 
@@ -140,6 +150,7 @@ std::string regression_table_json(const std::vector<RegressionResult>& results) 
             }
             if (!f.distance_note.empty()) fig["distance_note"] = f.distance_note;
             if (!f.mesh_path.empty()) fig["mesh"] = f.mesh_path;
+            if (!f.preview_path.empty()) fig["preview"] = f.preview_path;
         }
         fig["seconds"] = f.seconds;
         json checks = json::array();

@@ -56,6 +56,7 @@ struct RegressionFigures {
     std::string distance_note;  // why there is none, or what surface it was measured against
     double seconds = 0.0;       // the whole run: acquisition to check
     std::string mesh_path;      // the mesh written into the output folder ("" if none)
+    std::string preview_path;   // its picture (RegressionRunOptions::previews; "" if none)
 
     std::optional<double> max_distance_quads() const {
         if (!max_distance || !(quad_size > 0.0)) return std::nullopt;
@@ -85,6 +86,7 @@ std::vector<RegressionCheck> compare_with_expectations(const RegressionFigures& 
 
 struct RegressionRunOptions {
     std::string output_folder;  // meshes go here as NAME.obj (also invalid ones); "" writes none
+    bool previews = false;      // and a picture of each beside it, NAME.png (mesh_preview.h: two views)
     // Called from the calling thread before each stage: (scene name, stage: "render", "atlas", "field", ...).
     std::function<void(const std::string&, const std::string&)> progress;
 };
