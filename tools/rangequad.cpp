@@ -467,6 +467,16 @@ std::function<void(const std::string&)> stage_progress(bool quiet) {
     };
 }
 
+// Steps within a stage (the parametrization's rounding rounds): a line each on a terminal, and the log.
+std::function<void(const std::string&, size_t, size_t)> step_progress(bool quiet) {
+    const bool show = !quiet && isatty(fileno(stderr));
+    if (!show && !run_log.active()) return nullptr;
+    return [show](const std::string& step, size_t done, size_t all) {
+        run_log.write({{"event", "progress"}, {"stage", step}, {"done", done}, {"all", all}});
+        if (show) std::fprintf(stderr, "           %s %zu/%zu\n", step.c_str(), done, all);
+    };
+}
+
 PipelineOptions pipeline_options(const AtlasArgs& atlas, double quad_size, double quads, double view_selection_angle) {
     PipelineOptions o;
     o.atlas = atlas_options(atlas);
@@ -501,6 +511,7 @@ int run_param(const ParamArgs& a) {
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.progress = stage_progress(a.in.quiet);
+    o.step_progress = step_progress(a.in.quiet);
     o.param.omega = a.omega;
     o.param.round_integers = !a.relaxed;
     if (!a.atlas.field_file.empty()) {
@@ -579,6 +590,7 @@ int run_mesh(const MeshArgs& a) {
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.progress = stage_progress(a.in.quiet);
+    o.step_progress = step_progress(a.in.quiet);
     o.quads.write_uv = a.uv;
     o.repair = !a.no_repair;
     o.check.require_closed = !a.in.open;  // an open surface keeps its boundary loops

@@ -358,6 +358,7 @@ Eigen::VectorXd solve_mixed_integer(const MixedIntegerProblem& problem, const Mi
             for (size_t k = count; k < left; ++k) remaining.push_back(order[k].second);
             std::sort(remaining.begin(), remaining.end());
             ++stats.rounding_rounds;
+            if (options.rounding_progress) options.rounding_progress(free_integers.size() - remaining.size(), free_integers.size());
             if (remaining.empty()) break;  // the final solve follows
             if (options.gauss_seidel_max_updates > 0)
                 stats.gauss_seidel_updates +=

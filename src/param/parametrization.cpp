@@ -399,6 +399,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     const auto t_solve = std::chrono::steady_clock::now();
     MixedIntegerOptions mi;
     mi.round_integers = options.round_integers;
+    mi.rounding_progress = options.rounding_progress;
     // With an optimised BLAS (OpenBLAS, installed by scripts/setup.sh) one supernodal factorization beats
     // the multigrid at every size measured (sphere at 60 px: 29 s against 48 s).
     mi.direct_max_unknowns = 4000000;

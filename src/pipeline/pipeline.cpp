@@ -63,7 +63,10 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
     stage("field");
     out.seconds.field = timed([&] { out.field = compute_atlas_field(out.atlas, images, options.field); });
     stage("param");
-    out.seconds.param = timed([&] { out.param = compute_parametrization(out.atlas, out.field, options.param); });
+    ParamOptions param = options.param;
+    if (options.step_progress)
+        param.rounding_progress = [&](size_t done, size_t all) { options.step_progress("rounding", done, all); };
+    out.seconds.param = timed([&] { out.param = compute_parametrization(out.atlas, out.field, param); });
     return out;
 }
 

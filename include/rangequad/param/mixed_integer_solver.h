@@ -39,6 +39,7 @@
 // 90k unknowns, 65-80 with 360 on 300k). A direct factorization of a surface-like system costs about n^1.5
 // (1 s for 90k, 7 s for 300k unknowns with Debian's reference BLAS; an optimised BLAS is several times
 // faster), and each CG iteration it preconditions costs two triangular solves.
+#include <functional>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
@@ -91,6 +92,8 @@ struct MixedIntegerOptions {
     // gauge-fixed 300 x 300 grid Laplacian, 3e-7 with a 1e6 times stiffer gauge); round-off leaves a singular
     // one at about n * 1e-17 (8e-13 for that grid without gauge), which CHOLMOD does not reject by itself.
     double singular_pivot_ratio = 1e-10;
+    // Called from the calling thread after each rounding round: integers rounded so far, and their total.
+    std::function<void(size_t rounded, size_t total)> rounding_progress;
 };
 
 struct MixedIntegerStats {

@@ -3,6 +3,7 @@
 // triangle, parametric coordinates q = (u, v) at its three corners, in quad units (the integer grid lines of
 // q are the output quads' edges), and per edge of the overlap graph the admissible transition between the
 // two triangles' coordinates.
+#include <functional>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -79,6 +80,9 @@ struct ParamOptions {
     // uncovered. 0, or at least the atlas's max_view_angle_deg, parametrizes every atlas triangle.
     double view_selection_angle_deg = 35.0;
     int view_selection_margin = 2;   // vertex rings (about pixels) of overlap kept around each image's region
+    // Called from the calling thread after each round of the mixed-integer rounding (integers rounded so
+    // far, their total).
+    std::function<void(size_t rounded, size_t total)> rounding_progress;
 };
 
 struct ParamStats {

@@ -47,6 +47,9 @@ struct PipelineOptions {
     size_t max_param_samples = 0;
     // Called from the calling thread before each stage with its name ("atlas", "field", "param", ...).
     std::function<void(const std::string&)> progress;
+    // Called from the calling thread within a stage that takes a while: (step, done, all). Today the
+    // parametrization's rounding: ("rounding", integers rounded so far, all of them).
+    std::function<void(const std::string&, size_t, size_t)> step_progress;
 };
 
 struct StageSeconds {
