@@ -184,7 +184,17 @@ TEST(MixedIntegerSolver, GreedyRoundingIsOptimalOnWellSeparatedIntegers) {
         p.constraints.push_back({{{2, 1.0}, {3, 1.0}}, 1.0});
 
         MixedIntegerStats stats;
-        const Eigen::VectorXd x = solve_mixed_integer(p, direct_options(), &stats);
+        MixedIntegerOptions options = direct_options();
+        std::vector<std::pair<size_t, size_t>> rounds;  // the progress reports: rounded so far, total
+        options.rounding_progress = [&](size_t done, size_t all) { rounds.push_back({done, all}); };
+        const Eigen::VectorXd x = solve_mixed_integer(p, options, &stats);
+        // One report per round, rounding more each time, the last with every free integer rounded.
+        ASSERT_EQ(rounds.size(), size_t(stats.rounding_rounds)) << "trial " << trial;
+        for (size_t r = 0; r < rounds.size(); ++r) {
+            EXPECT_EQ(rounds[r].second, stats.integer_variables_free);
+            if (r > 0) EXPECT_GT(rounds[r].first, rounds[r - 1].first);
+        }
+        EXPECT_EQ(rounds.back().first, stats.integer_variables_free);
         std::vector<double> centre;
         const Eigen::VectorXd relaxed = dense_kkt(p, {});
         for (uint32_t v : p.integer_variables) centre.push_back(relaxed[v]);
