@@ -10,6 +10,24 @@ endif()
 
 option(RANGEQUAD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RANGEQUAD_BUILD_BENCHMARKS "Build the benchmark tools" ON)
+# Hardening builds (README "Hardening"), each in a build folder of its own: RQ_SANITIZE instruments the
+# library and everything linked to it with AddressSanitizer + UndefinedBehaviorSanitizer (scripts/test.sh
+# --sanitize); RQ_FUZZ (clang only) adds libFuzzer's coverage instrumentation and builds the targets of fuzz/
+# (scripts/fuzz.sh). Findings abort instead of printing and going on, so a test or a fuzz run fails on them.
+option(RQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RQ_FUZZ "Build the libFuzzer targets of fuzz/ (clang; implies RQ_SANITIZE)" OFF)
+add_library(rangequad_instrumentation INTERFACE)
+if(RQ_FUZZ OR RQ_SANITIZE)
+  target_compile_options(rangequad_instrumentation INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(rangequad_instrumentation INTERFACE -fsanitize=address,undefined)
+endif()
+if(RQ_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RQ_FUZZ needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  target_compile_options(rangequad_instrumentation INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 
 # Debian ships only a find module for OpenVDB; its folder also holds stale FindTBB/FindOpenEXR
 # modules, so config packages must win (see ../shared/BUILD-NOTES.md).
@@ -48,7 +66,7 @@ add_library(rangequad_lib STATIC ${RANGEQUAD_SOURCES})
 set_target_properties(rangequad_lib PROPERTIES OUTPUT_NAME rangequad POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rangequad_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(rangequad_lib
-  PUBLIC Eigen3::Eigen TBB::tbb
+  PUBLIC Eigen3::Eigen TBB::tbb rangequad_instrumentation
   PRIVATE OpenVDB::openvdb embree OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json
           ZLIB::ZLIB Threads::Threads)
 if(RANGEQUAD_HAVE_CHOLMOD)
@@ -103,4 +121,18 @@ if(RANGEQUAD_BUILD_TESTS)
     RQ_CLI_PATH="$<TARGET_FILE:rangequad>")
   add_dependencies(rangequad_tests rangequad)
   gtest_discover_tests(rangequad_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(RQ_FUZZ)
+  # One libFuzzer binary per parser (fuzz/fuzz_<target>.cpp); the mesh targets reach the in-memory readers
+  # of src/io.
+  file(GLOB RANGEQUAD_FUZZ_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
+  foreach(source ${RANGEQUAD_FUZZ_SOURCES})
+    get_filename_component(target ${source} NAME_WE)
+    add_executable(${target} ${source})
+    target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/fuzz)
+    target_link_libraries(${target} PRIVATE rangequad_lib)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
