@@ -17,6 +17,9 @@
 // Other fields are ignored.
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -95,6 +98,11 @@ public:
         const json* j = find(name);
         if (!j) fail(name, "is missing");
         if (!j->is_number_integer()) fail(name, "must be an integer, got " + j->dump());
+        // Read wide: get<int> would wrap a value beyond int (4294967297 would pass as 1).
+        const bool in_range = j->is_number_unsigned() ? j->get<uint64_t>() <= uint64_t(std::numeric_limits<int>::max())
+                                                      : j->get<int64_t>() >= std::numeric_limits<int>::min() &&
+                                                            j->get<int64_t>() <= std::numeric_limits<int>::max();
+        if (!in_range) fail(name, "is out of range, got " + j->dump());
         return j->get<int>();
     }
     // The first of `names` present, as a string; nullptr if none.
@@ -169,7 +177,11 @@ SidecarCamera parse_camera(const Fields& f) {
     }
 
     if (f.find("invalid_value")) {
-        out.invalid_value = float(f.number("invalid_value"));
+        const double invalid = f.number("invalid_value");
+        // Depths are float: a value beyond float's range could never match one (and would not convert).
+        if (std::abs(invalid) > double(std::numeric_limits<float>::max()))
+            f.fail("invalid_value", "must be within float range, got " + std::to_string(invalid));
+        out.invalid_value = float(invalid);
         out.has_invalid_value = true;
     }
 
@@ -206,6 +218,11 @@ Sidecar read_sidecar(const std::string& path) {
         if (colon != std::string::npos) what = what.substr(colon + 3);
         throw InputError(path + ": line " + std::to_string(line) + ", column " + std::to_string(column) +
                          ": malformed JSON (" + what + ")");
+    } catch (const json::exception& e) {
+        // A number beyond double ("1e999") is an out_of_range without a position: name its token.
+        std::string what = e.what();
+        if (const size_t bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
+        throw InputError(path + ": malformed JSON (" + what + ")");
     }
     if (!root.is_object()) throw InputError(path + ": the sidecar must be a JSON object");
 

@@ -120,4 +120,37 @@ private:
     std::string source_;
 };
 
+// "line L, column C" of the byte at 0-based `offset` in `text`.
+inline std::string line_and_column(const std::string& text, size_t offset) {
+    size_t line = 1, column = 1;
+    for (size_t i = 0; i < text.size() && i < offset; ++i) {
+        if (text[i] == '\n') ++line, column = 1;
+        else ++column;
+    }
+    return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+// The JSON document of `text`; InputError "SOURCE: line L, column C: malformed JSON: WHY" otherwise. A number
+// beyond double ("1e999") is nlohmann's out_of_range, not a parse_error, and carries no position: its token,
+// quoted in the message, is looked up in the text.
+inline nlohmann::json parse_document(const std::string& text, const std::string& source) {
+    try {
+        return nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+        // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: ...";
+        // keep its explanation after the location and put our own location first (e.byte is 1-based).
+        const std::string what = e.what();
+        const auto colon = what.find(": ", what.find("parse error"));
+        throw InputError(source + ": " + line_and_column(text, e.byte > 0 ? e.byte - 1 : 0) + ": malformed JSON: " +
+                         (colon == std::string::npos ? what : what.substr(colon + 2)));
+    } catch (const nlohmann::json::exception& e) {
+        std::string what = e.what();
+        if (const size_t bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
+        const size_t open = what.find('\''), close = what.rfind('\'');
+        const size_t at = open < close ? text.find(what.substr(open + 1, close - open - 1)) : std::string::npos;
+        throw InputError(source + ": " + (at == std::string::npos ? std::string() : line_and_column(text, at) + ": ") +
+                         "malformed JSON: " + what);
+    }
+}
+
 }  // namespace rangequad::json_fields

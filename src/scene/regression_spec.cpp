@@ -15,6 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using json_fields::Reader;
+using json_fields::parse_document;
 
 std::string one_of(const Reader& r, const json& j, const std::string& at, const std::set<std::string>& names) {
     const std::string v = r.string(j, at);
@@ -155,22 +156,6 @@ std::string read_text(const std::string& path) {
     s << in.rdbuf();
     if (in.bad()) throw IoError(path + ": read error");
     return s.str();
-}
-
-json parse_document(const std::string& text, const std::string& source) {
-    try {
-        return json::parse(text);
-    } catch (const json::parse_error& e) {
-        size_t line = 1, col = 1;
-        for (size_t i = 0; i < text.size() && i + 1 < e.byte; ++i) {
-            if (text[i] == '\n') ++line, col = 1;
-            else ++col;
-        }
-        const std::string what = e.what();
-        const auto colon = what.find(": ", what.find("parse error"));
-        throw InputError(source + ": line " + std::to_string(line) + ", column " + std::to_string(col) +
-                         ": malformed JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
-    }
 }
 
 const char* const kSidecarSuffix = ".regress.json";

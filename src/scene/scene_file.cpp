@@ -251,30 +251,11 @@ SdfNodePtr Parser::primitive_or_operation(const json& j, const std::string& type
     fail(at + "/type", "unhandled node type '" + type + "'");
 }
 
-// Converts nlohmann's byte offset into a line and column.
-std::string line_and_column(const std::string& text, size_t byte) {
-    size_t line = 1, col = 1;
-    for (size_t i = 0; i < text.size() && i + 1 < byte; ++i) {
-        if (text[i] == '\n') ++line, col = 1;
-        else ++col;
-    }
-    return "line " + std::to_string(line) + ", column " + std::to_string(col);
-}
 
 }  // namespace
 
 SceneFile parse_scene_json(const std::string& text, const std::string& source_name) {
-    json doc;
-    try {
-        doc = json::parse(text);
-    } catch (const json::parse_error& e) {
-        std::string what = e.what();
-        // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: ...";
-        // keep its explanation after the location and put our own location first.
-        const auto colon = what.find(": ", what.find("parse error"));
-        const std::string why = colon == std::string::npos ? what : what.substr(colon + 2);
-        throw InputError(source_name + ": " + line_and_column(text, e.byte) + ": malformed JSON: " + why);
-    }
+    const json doc = json_fields::parse_document(text, source_name);
     const Parser p(source_name);
     if (!doc.is_object()) p.fail("", "a scene file must be a JSON object with a \"root\" node");
     if (doc.contains("expect"))
