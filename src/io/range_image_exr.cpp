@@ -25,8 +25,11 @@
 #include <array>
 #include <cctype>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <mutex>
 #include <numeric>
 
 #include <Iex.h>
@@ -352,6 +355,9 @@ RangeView read_deep_part(Imf::MultiPartInputFile& file, int index, const PartCon
     std::array<std::vector<float>, 2> uv;
     auto allocate = [&] {
         const size_t total = std::accumulate(counts.begin(), counts.end(), size_t(0));
+        if (total > kMaxRangeImageSamples)
+            throw InputError(part.where + ": the deep part declares " + std::to_string(total) +
+                             " samples; a range image may have at most " + std::to_string(kMaxRangeImageSamples));
         z.resize(total);
         if (normals)
             for (auto& c : n) c.resize(total);
@@ -468,7 +474,126 @@ RangeView read_flat_part(Imf::MultiPartInputFile& file, int index, const PartCon
         name);
 }
 
+// Refuses a window larger than the readers accept (range_image_io.h) before any pixel memory is allocated;
+// `what` is "data window" or "display window"; `count_pixels`: also the pixel count, not only each side.
+void check_window_size(const std::string& where, const Imath::Box2i& window, const char* what, bool count_pixels) {
+    const int64_t w = int64_t(window.max.x) - int64_t(window.min.x) + 1;
+    const int64_t h = int64_t(window.max.y) - int64_t(window.min.y) + 1;
+    if (w <= 0 || h <= 0)
+        throw InputError(where + ": the " + what + " is empty (" + std::to_string(w) + " x " + std::to_string(h) +
+                         " pixels)");
+    const int64_t far = int64_t(1) << 30;  // keeps pixel arithmetic in int far from overflow
+    if (std::max({std::abs(int64_t(window.min.x)), std::abs(int64_t(window.min.y)), std::abs(int64_t(window.max.x)),
+                  std::abs(int64_t(window.max.y))}) > far)
+        throw InputError(where + ": the " + what + " reaches beyond pixel coordinate +-2^30");
+    if (w > kMaxRangeImageSide || h > kMaxRangeImageSide ||
+        (count_pixels && uint64_t(w) * uint64_t(h) > kMaxRangeImagePixels))
+        throw InputError(where + ": the " + what + " is " + std::to_string(w) + " x " + std::to_string(h) +
+                         " pixels; a range image may have at most " + std::to_string(kMaxRangeImagePixels) +
+                         " pixels (8192 x 4096) and " + std::to_string(kMaxRangeImageSide) + " per side");
+}
+
+// Tiled parts: OpenEXR keeps a table entry per tile; 1 x 1 tiles of the largest image would make 2^25.
+constexpr int64_t kMaxExrTiles = int64_t(1) << 20;
+
+// OpenEXR 3.1 allocates what the header declares before it checks anything: an attribute's size (read into a
+// buffer of that size) and a part's chunkCount (its offset table). Walks the header(s) first and refuses sizes
+// the file cannot hold. Layout: magic, version (bit 0x1000: multi-part), then per part attributes
+// "name\0type\0" int32 size, value, ended by an empty name; a multi-part file ends its headers with one more
+// empty name.
+void check_exr_header_sizes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path + ": cannot open the file");
+    in.seekg(0, std::ios::end);
+    const int64_t file_size = int64_t(in.tellg());
+    in.seekg(0);
+    auto truncated = [&] { return IoError(path + ": truncated EXR header"); };
+    auto read_int = [&](int32_t& v) {
+        unsigned char b[4];
+        if (!in.read(reinterpret_cast<char*>(b), 4)) throw truncated();
+        v = int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24);
+    };
+    auto read_name = [&](std::string& s) {  // at most 255 characters and the NUL
+        s.clear();
+        for (char c; in.get(c);) {
+            if (c == '\0') return;
+            if (s.size() == 255) throw InputError(path + ": an EXR header name is longer than 255 characters");
+            s += c;
+        }
+        throw truncated();
+    };
+    int32_t magic = 0, version = 0;
+    read_int(magic);
+    if (magic != 20000630) return;  // not EXR: OpenEXR says so
+    read_int(version);
+    const bool multi_part = (version & 0x1000) != 0;
+    std::string name, type;
+    auto where = [&](int part) { return path + ": part " + std::to_string(part); };
+    Imath::Box2i data, display;
+    bool has_data = false, has_display = false;
+    int32_t tile_w = 0, tile_h = 0;
+    for (int part = 0;; ++part) {
+        read_name(name);
+        if (name.empty()) {
+            if (!multi_part || part == 0) throw InputError(path + ": an EXR header without attributes");
+            return;  // the empty header that ends a multi-part file's headers
+        }
+        for (; !name.empty(); read_name(name)) {
+            read_name(type);
+            int32_t size = 0;
+            read_int(size);
+            const int64_t left = file_size - int64_t(in.tellg());
+            if (size < 0 || size > left)
+                throw InputError(where(part) + ": attribute '" + name + "' declares " +
+                                 std::to_string(size) + " bytes, more than the " + std::to_string(left) +
+                                 " left in the file");
+            if (name == "chunkCount" && type == "int" && size == 4) {
+                int32_t chunks = 0;
+                read_int(chunks);
+                if (chunks < 0 || int64_t(chunks) * 8 > file_size)
+                    throw InputError(where(part) + ": attribute 'chunkCount' is " + std::to_string(chunks) +
+                                     ", more chunks than the file can index");
+            } else if ((name == "dataWindow" || name == "displayWindow") && type == "box2i" && size == 16) {
+                Imath::Box2i& box = name == "dataWindow" ? data : display;
+                read_int(box.min.x), read_int(box.min.y), read_int(box.max.x), read_int(box.max.y);
+                (name == "dataWindow" ? has_data : has_display) = true;
+            } else if (name == "tiles" && type == "tiledesc" && size == 9) {
+                read_int(tile_w), read_int(tile_h);
+                in.seekg(1, std::ios::cur);  // level and rounding mode
+            } else {
+                in.seekg(size, std::ios::cur);
+            }
+        }
+        // The windows size every table OpenEXR makes (ours: range_image_io.h); the display window only per side,
+        // since ours is the union of several views.
+        if (has_data) check_window_size(where(part), data, "data window", true);
+        if (has_display) check_window_size(where(part), display, "display window", false);
+        if (has_data && tile_w != 0) {
+            const int64_t w = int64_t(data.max.x) - data.min.x + 1, h = int64_t(data.max.y) - data.min.y + 1;
+            const int64_t tw = uint32_t(tile_w), th = uint32_t(tile_h);
+            if (tw == 0 || th == 0 || ((w + tw - 1) / tw) * ((h + th - 1) / th) > kMaxExrTiles)
+                throw InputError(where(part) + ": tiles of " + std::to_string(tw) + " x " + std::to_string(th) +
+                                 " pixels make more than " + std::to_string(kMaxExrTiles) + " tiles");
+        }
+        has_data = has_display = false;
+        tile_w = tile_h = 0;
+        if (!multi_part) return;
+    }
+}
+
+// OpenEXR allocates its chunk tables from the header's windows while opening the file, before we see them:
+// its own per-file size check (process-wide, set once) refuses absurd windows first.
+void limit_openexr_image_size() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        Imf::Header::setMaxImageSize(kMaxRangeImageSide, kMaxRangeImageSide);
+        Imf::Header::setMaxTileSize(kMaxRangeImageSide, kMaxRangeImageSide);
+    });
+}
+
 RangeImageSet read_exr_parts(const std::string& path, const std::string& sidecar_path) {
+    limit_openexr_image_size();
+    check_exr_header_sizes(path);
     Imf::MultiPartInputFile file(path.c_str());
     const int parts = file.parts();
     const std::string file_name = std::filesystem::path(path).filename().string();
@@ -483,6 +608,7 @@ RangeImageSet read_exr_parts(const std::string& path, const std::string& sidecar
         PartContext part{path, path + ": part " + std::to_string(i) + (part_name.empty() ? "" : " ('" + part_name + "')"),
                          h, h.displayWindow(), h.dataWindow(), h.displayWindow()};
         const std::string type = h.hasType() ? h.type() : (h.hasTileDescription() ? Imf::TILEDIMAGE : Imf::SCANLINEIMAGE);
+        check_window_size(part.where, part.data, "data window", true);
 
         Camera camera;
         float invalid_value = 0.0f;
@@ -503,6 +629,7 @@ RangeImageSet read_exr_parts(const std::string& path, const std::string& sidecar
             if (!sidecar)
                 throw InputError(part.where + ": carries no rangequad camera attributes and there is no sidecar " +
                                  std::filesystem::path(path).replace_extension(".json").string());
+            check_window_size(part.where, part.display, "display window", true);  // the image
             const int width = part.display.max.x - part.display.min.x + 1;
             const int height = part.display.max.y - part.display.min.y + 1;
             const SidecarCamera sc = sidecar->camera_for(size_t(i), size_t(parts), width, height, part.where);

@@ -7,11 +7,20 @@
 // bit-exactly, and range images made elsewhere: flat or deep EXR depth images (one or several parts), and PFM
 // depth maps, with the camera in the EXR's attributes or in a JSON sidecar (docs/range-image-input.md
 // documents the sidecar fields).
+#include <cstddef>
 #include <string>
 
 #include "rangequad/core/range_image.h"
 
 namespace rangequad {
+
+// The largest range image the readers accept, per view (EXR part or PFM file): more is refused with an
+// InputError naming the file and the size, before anything is allocated, so a header that claims a huge image
+// costs nothing. 2^25 pixels is 8192 x 4096 (a 4K render has 8.3M); 2^26 samples is two hits per pixel of
+// the largest image; no side may exceed 65536 pixels.
+constexpr int kMaxRangeImageSide = 65536;
+constexpr size_t kMaxRangeImagePixels = size_t(1) << 25;
+constexpr size_t kMaxRangeImageSamples = size_t(1) << 26;
 
 // Writes the set to `path` (an .exr) through a temporary file, so a failure leaves no partial file.
 // Throws IoError if the file cannot be written.
