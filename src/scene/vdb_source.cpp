@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <mutex>
 #include <sstream>
 
 #include <openvdb/openvdb.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/math/DDA.h>
 #include <openvdb/math/Ray.h>
 #include <openvdb/tools/Prune.h>
@@ -604,47 +606,54 @@ std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbS
         if (std::filesystem::exists(path, ec)) throw IoError(path + ": not a regular file");
         throw IoError(path + ": no such file");
     }
-    openvdb::io::File file(path);
-    openvdb::GridPtrVecPtr headers;
+    // Read through a stream that throws at the end of the file: OpenVDB's reader trusts the counts in the file
+    // and, past its end, would go on making nodes from failed reads until memory runs out (a 10 KB file with a
+    // corrupt child count took all of it). Every grid is read (grids are small next to the memory a scene
+    // needs); the one wanted is kept.
+    openvdb::GridPtrVecPtr grids;
     openvdb::MetaMap::Ptr file_meta;
     try {
-        file.open(/*delayLoad=*/false);  // read everything now: the file may change after loading
-        headers = file.readAllGridMetadata();
-        file_meta = file.getMetadata();
+        std::ifstream in(path, std::ios::binary);
+        if (!in) throw IoError(path + ": cannot open the file");
+        in.exceptions(std::ios::failbit | std::ios::badbit | std::ios::eofbit);
+        openvdb::io::Stream stream(in, /*delayLoad=*/false);
+        grids = stream.getGrids();
+        file_meta = stream.getMetadata();
+    } catch (const Error&) {
+        throw;
+    } catch (const std::ios_base::failure&) {
+        throw IoError(path + ": not a readable OpenVDB file (it ends before the data it declares)");
+    } catch (const std::bad_alloc&) {
+        throw InputError(path + ": not a readable OpenVDB file (it declares sizes too large to allocate)");
     } catch (const std::exception& e) {
         throw IoError(path + ": not a readable OpenVDB file (" + e.what() + ")");
     }
+    if (!grids || !file_meta) throw IoError(path + ": not a readable OpenVDB file");
 
-    openvdb::GridBase::Ptr header;
+    openvdb::GridBase::Ptr chosen;
     if (!options.grid_name.empty()) {
-        for (const auto& h : *headers)
-            if (h->getName() == options.grid_name) header = h;
-        if (!header)
+        for (const auto& g : *grids)
+            if (!chosen && g->getName() == options.grid_name) chosen = g;
+        if (!chosen)
             throw InputError(path + ": no grid named '" + options.grid_name + "' (grids: " +
-                             (headers->empty() ? std::string("none") : grid_list(*headers)) + ")");
-        if (!header->isType<FloatGrid>())
-            throw InputError(path + ": grid '" + options.grid_name + "' holds " + header->valueType() +
+                             (grids->empty() ? std::string("none") : grid_list(*grids)) + ")");
+        if (!chosen->isType<FloatGrid>())
+            throw InputError(path + ": grid '" + options.grid_name + "' holds " + chosen->valueType() +
                              " values, not float");
     } else {
-        for (const auto& h : *headers)
-            if (!header && h->isType<FloatGrid>()) header = h;
-        if (!header)
+        for (const auto& g : *grids)
+            if (!chosen && g->isType<FloatGrid>()) chosen = g;
+        if (!chosen)
             throw InputError(path + ": no float grid (the file has" +
-                             (headers->empty() ? std::string(" no grids") : ": " + grid_list(*headers)) + ")");
+                             (grids->empty() ? std::string(" no grids") : ": " + grid_list(*grids)) + ")");
     }
-    const std::string name = header->getName();
-    if (!header->transform().isLinear())
-        throw InputError(path + ": grid '" + name + "' has a non-linear (" + header->transform().mapType() +
+    const std::string name = chosen->getName();
+    if (!chosen->transform().isLinear())
+        throw InputError(path + ": grid '" + name + "' has a non-linear (" + chosen->transform().mapType() +
                          ") transform, which is not supported");
-
-    FloatGrid::Ptr grid;
-    try {
-        grid = openvdb::gridPtrCast<FloatGrid>(file.readGrid(name));
-        file.close();
-    } catch (const std::exception& e) {
-        throw IoError(path + ": cannot read grid '" + name + "' (" + e.what() + ")");
-    }
+    const FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(chosen);
     if (!grid) throw IoError(path + ": cannot read grid '" + name + "'");
+    grids.reset();  // the others
 
     const bool level_set = grid->getGridClass() == openvdb::GRID_LEVEL_SET;
     double iso = 0;
