@@ -27,6 +27,9 @@ if(RQ_FUZZ)
     message(FATAL_ERROR "RQ_FUZZ needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-14")
   endif()
   target_compile_options(rangequad_instrumentation INTERFACE -fsanitize=fuzzer-no-link)
+  # OpenVDB's reader has UB of its own on malformed files (fuzz/ubsan_ignorelist.txt); its only user here.
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/scene/vdb_source.cpp PROPERTIES
+    COMPILE_OPTIONS -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/ubsan_ignorelist.txt)
 endif()
 
 # Debian ships only a find module for OpenVDB; its folder also holds stale FindTBB/FindOpenEXR

@@ -71,6 +71,7 @@ void Camera::validate(const std::string& where) const {
         fail("pixel_spacing must be positive, got " + std::to_string(pixel_spacing));
     if (projection == Projection::Pinhole && !(fx > 0.0 && fy > 0.0 && std::isfinite(fx) && std::isfinite(fy)))
         fail("focal lengths fx, fy must be positive");
+    if (!std::isfinite(cx) || !std::isfinite(cy)) fail("the principal point cx, cy must be finite");
     if (!world_from_camera.allFinite()) fail("world_from_camera has non-finite entries");
     const Mat3 r = world_from_camera.topLeftCorner<3, 3>();
     if (!(r.transpose() * r).isApprox(Mat3::Identity(), 1e-4) || r.determinant() < 0.0)

@@ -150,6 +150,9 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
             if (is_face && prop.is_list && (prop.name == "vertex_indices" || prop.name == "vertex_index"))
                 indices = static_cast<int>(p);
         }
+        // An element without properties has nothing in the body, however many the header counts (looping
+        // over a count of 4 billion would only take time).
+        if (e.properties.empty()) continue;
         // Reserve no more than the file could hold, whatever the header claims.
         if (is_vertex) mesh.positions.reserve(std::min(e.count, file_size / 3));
         if (is_vertex && wanted[3] >= 0) mesh.uv.reserve(std::min(e.count, file_size / 5));
@@ -161,7 +164,8 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
                 const bool keep_list = static_cast<int>(p) == indices;
                 if (prop.is_list) {
                     const double n = values.next(prop.count_type, e.name, i, e.count);
-                    if (n < 0 || n != std::floor(n))
+                    // (A float count type is legal; beyond 2^32 it is no count, and would not convert.)
+                    if (!(n >= 0 && n <= 4294967295.0) || n != std::floor(n))
                         values.fail(e.name, i, "list length " + std::to_string(n) + " is not a count");
                     const size_t len = static_cast<size_t>(n);
                     if (keep_list) {
