@@ -7,6 +7,7 @@
 #include <string>
 
 #include "rangequad/core/error.h"
+#include "rangequad/pipeline/origin_shift.h"
 
 namespace rangequad {
 
@@ -26,6 +27,10 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
         if (options.progress) options.progress(name);
     };
     ParametrizedAtlas out;
+    if (set.sample_count() == 0)
+        throw InputError((set.source.empty() ? std::string("the range images") : set.source) +
+                         ": no pixel holds a hit (every depth is NaN, infinite or the invalid value), so there is "
+                         "no surface to mesh");
     if (options.max_param_samples > 0 && set.sample_count() > options.max_param_samples)
         throw SolverError("the range images have " + std::to_string(set.sample_count()) + " samples, above the " +
                           std::to_string(options.max_param_samples) +
@@ -68,6 +73,18 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
 }
 
 MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options) {
+    // Far from the origin, the whole job runs next to it and the quads are moved back (origin_shift.h).
+    const Vec3 shift = far_origin_shift(set);
+    if (shift != Vec3::Zero()) {
+        const RangeImageSet near_origin = shift_range_images(set, shift);
+        const std::unique_ptr<SceneSource> near_surface = surface ? shift_scene_source(*surface, shift) : nullptr;
+        MeshedAtlas out = mesh_range_images(near_origin, near_surface.get(), options);
+        for (Vec3& p : out.quads.mesh.positions) p += shift;
+        for (ExtractionProblem& problem : out.quads.problems)
+            if (problem.position != Vec3::Zero()) problem.position += shift;  // zero: a summary
+        out.origin_shift = shift;
+        return out;
+    }
     MeshedAtlas out;
     out.parametrized = parametrize_range_images(set, options);
     if (options.progress) options.progress("quads");

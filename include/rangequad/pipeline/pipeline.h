@@ -67,6 +67,9 @@ struct ParametrizedAtlas {
 ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const PipelineOptions& options = {});
 
 struct MeshedAtlas {
+    // A set far from the origin is meshed moved by -origin_shift (origin_shift.h): `parametrized` is in that
+    // frame; the quads are moved back. Zero otherwise.
+    Vec3 origin_shift = Vec3::Zero();
     ParametrizedAtlas parametrized;
     QuadExtraction quads;  // quads.mesh repaired when options.repair; quads.stats are extraction's own
     QuadRepairReport repair;  // all zero without options.repair
