@@ -2,6 +2,11 @@
 # Builds if needed (installing what is missing) and runs the whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# --sanitize: the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/ instead.
+if [ "${1:-}" = "--sanitize" ]; then
+  shift
+  exec bash scripts/test_sanitize.sh "$@"
+fi
 bash scripts/setup.sh
 # The OpenSCAD tests compare .scad input, exported through the openscad program, with OpenSCAD's own .csg:
 # install it when it is missing (best effort: without it those tests are skipped with a message).
