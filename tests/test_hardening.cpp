@@ -358,3 +358,34 @@ TEST(EdgeOfSanity, NanDepthsAreNoHitsAndAllNanIsRefused) {
     EXPECT_NE(r.err.find(none + ": no pixel holds a hit"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(folder.path("out.obj")));
 }
+
+// Each parser recurses per level of nesting (and so do the SDF tree's evaluations): 100000 levels overflowed
+// the stack. Past a bound that real files stay well within, the nesting is refused where it happens.
+TEST(EdgeOfSanity, DeepNestingIsRefusedNotAStackOverflow) {
+    auto repeat = [](const std::string& s, int n) {
+        std::string out;
+        for (int i = 0; i < n; ++i) out += s;
+        return out;
+    };
+    EXPECT_NE(refusal([&] { parse_openscad_csg("cube(size=" + repeat("[", 100000) + repeat("]", 100000) + ");", "v.csg"); })
+                  .find("v.csg: line 1, column 43: values nested deeper than 32 levels"),
+              std::string::npos);
+    EXPECT_NE(refusal([&] { parse_openscad_csg("cube(size=" + repeat("-", 100000) + "1);", "s.csg"); })
+                  .find("s.csg: line 1, column 43: values nested deeper than 32 levels"),
+              std::string::npos);
+    EXPECT_NE(refusal([&] { parse_openscad_csg(repeat("group(){", 100000) + repeat("}", 100000), "g.csg"); })
+                  .find("g.csg: line 1, column 4001: statements nested deeper than 500 levels"),
+              std::string::npos);
+    // At the bound (499 groups and the cube): parsed, converted and evaluated.
+    const SdfNodePtr deep = parse_openscad_csg(repeat("group(){", 499) + "cube(size=[2,2,2], center=true);" +
+                                               repeat("}", 499), "deep.csg");
+    EXPECT_NEAR(deep->evaluate(Vec3(3, 0, 0)), 2.0, 1e-12);
+
+    const std::string nodes = "{\"root\":" + repeat(R"({"type": "transform", "child": )", 20000) +
+                              R"({"type": "sphere", "radius": 1})" + repeat("}", 20000) + "}";
+    EXPECT_NE(refusal([&] { parse_scene_json(nodes, "n.json"); }).find("nodes nested deeper than 256 levels"),
+              std::string::npos);
+    const std::string at_bound = "{\"root\":" + repeat(R"({"type": "transform", "translate": [1, 0, 0], "child": )", 255) +
+                                 R"({"type": "sphere", "radius": 1})" + repeat("}", 255) + "}";
+    EXPECT_NEAR(parse_scene_json(at_bound, "ok.json").root->evaluate(Vec3(255, 0, 0)), -1.0, 1e-9);
+}

@@ -120,6 +120,12 @@ private:
     int line_ = 1, column_ = 1;
 };
 
+// Nesting beyond these is refused: the parser, the converter and the SDF tree recurse once per level, and a
+// file of nothing but "[[[[..." or "group(){group(){..." overflowed the stack (fuzz finding). OpenSCAD's own
+// exports nest values twice (matrices, point lists) and statements as deep as the model's modules.
+constexpr int kMaxStatementNesting = 500;
+constexpr int kMaxValueNesting = 32;
+
 class Parser {
 public:
     Parser(const std::string& text, const std::string& file) : lex_(text, file) { tok_ = lex_.next(); }
@@ -150,11 +156,27 @@ private:
         tok_ = lex_.next();
     }
 
+    // Counts one level of nesting while alive; refuses the level past `limit`.
+    class Nesting {
+    public:
+        Nesting(int& depth, int limit, const Lexer& lex, const Token& at, const char* what) : depth_(depth) {
+            if (++depth_ > limit)
+                lex.fail(at.line, at.column, std::string(what) + " nested deeper than " + std::to_string(limit) + " levels");
+        }
+        ~Nesting() { --depth_; }
+        Nesting(const Nesting&) = delete;
+        Nesting& operator=(const Nesting&) = delete;
+
+    private:
+        int& depth_;
+    };
+
     void parse_statement(std::vector<ScadStatement>& out) {
         if (is(';')) {  // empty statement
             tok_ = lex_.next();
             return;
         }
+        const Nesting nesting(statement_depth_, kMaxStatementNesting, lex_, tok_, "statements");
         ScadStatement st;
         if (is('*') || is('%') || is('#') || is('!')) {
             st.modifier = tok_.text[0];
@@ -226,6 +248,7 @@ private:
     }
 
     ScadValue parse_value() {
+        const Nesting nesting(value_depth_, kMaxValueNesting, lex_, tok_, "values");
         ScadValue v;
         if (is('-') || is('+')) {
             const bool neg = is('-');
@@ -276,6 +299,7 @@ private:
 
     Lexer lex_;
     Token tok_;
+    int statement_depth_ = 0, value_depth_ = 0;
 };
 
 }  // namespace

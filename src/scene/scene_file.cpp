@@ -94,6 +94,10 @@ public:
 
 private:
     std::string source_;
+    // Nodes being parsed, outermost first: node() recurses per level and so do the SDF tree's evaluations, so
+    // the depth is bounded (20000 nested transforms overflowed the stack; a fuzz-found kind of input).
+    static constexpr int kMaxNodeNesting = 256;
+    mutable int node_depth_ = 0;
     SdfNodePtr primitive_or_operation(const json& j, const std::string& type, const std::string& at) const;
     Mat4 node_transform(const json& j, const std::string& at) const;
 };
@@ -163,6 +167,12 @@ Mat4 Parser::node_transform(const json& j, const std::string& at) const {
 }
 
 SdfNodePtr Parser::node(const json& j, const std::string& at) const {
+    struct Level {
+        int& depth;
+        ~Level() { --depth; }
+    } level{++node_depth_};
+    if (node_depth_ > kMaxNodeNesting)
+        fail(at, "nodes nested deeper than " + std::to_string(kMaxNodeNesting) + " levels");
     if (!j.is_object()) fail(at, "a scene node must be an object with a \"type\", got " + type_name(j));
     const json& type_j = required(j, "type", at);
     if (!type_j.is_string()) fail(at + "/type", "must be a string");
