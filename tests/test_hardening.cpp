@@ -174,6 +174,10 @@ TEST(FuzzFindings, KeptInputsAreRefusedNamingTheFileAndWhy) {
         // 15 bytes whose attribute size made OpenEXR allocate 1.9 GB before it checked anything.
         {"exr/attribute_size_lie.exr", [](const std::string& p) { read_range_images(p); },
          "attribute 'b' declares 1953720588 bytes, more than the 0 left in the file"},
+        // The channel list is read up to its empty name whatever its declared size; where the two disagree
+        // OpenEXR read the next attribute from the wrong place and allocated 1.7 GB for a garbage size.
+        {"exr/channel_list_size_lie.exr", [](const std::string& p) { read_range_images(p); },
+         "part 0: attribute 'channels' of type chlist: the channel list does not fill its size"},
         // A corrupt tree: OpenVDB read past the end of the file making nodes until memory ran out (and loaded
         // a bool from a byte that is neither 0 nor 1).
         {"vdb/counts_past_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },

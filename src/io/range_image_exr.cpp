@@ -29,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <numeric>
 
@@ -496,6 +497,14 @@ void check_window_size(const std::string& where, const Imath::Box2i& window, con
 // Tiled parts: OpenEXR keeps a table entry per tile; 1 x 1 tiles of the largest image would make 2^25.
 constexpr int64_t kMaxExrTiles = int64_t(1) << 20;
 
+// The sizes of OpenEXR 3.1's fixed-layout attribute types.
+const std::map<std::string, int32_t> kExrFixedSizes = {
+    {"box2i", 16}, {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"deepImageState", 1},
+    {"double", 8}, {"envmap", 1}, {"float", 4}, {"int", 4}, {"keycode", 28}, {"lineOrder", 1},
+    {"m33f", 36}, {"m33d", 72}, {"m44f", 64}, {"m44d", 128}, {"rational", 8}, {"tiledesc", 9},
+    {"timecode", 8}, {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24},
+};
+
 // OpenEXR 3.1 allocates what the header declares before it checks anything: an attribute's size (read into a
 // buffer of that size) and a part's chunkCount (its offset table). Walks the header(s) first and refuses sizes
 // the file cannot hold. Layout: magic, version (bit 0x1000: multi-part), then per part attributes
@@ -547,17 +556,51 @@ void check_exr_header_sizes(const std::string& path) {
                 throw InputError(where(part) + ": attribute '" + name + "' declares " +
                                  std::to_string(size) + " bytes, more than the " + std::to_string(left) +
                                  " left in the file");
-            if (name == "chunkCount" && type == "int" && size == 4) {
+            // OpenEXR reads a known type by its own layout, not by the declared size: where the two differ
+            // it goes on from another place than this walk (and took garbage for a size), so they must agree.
+            const auto fixed = kExrFixedSizes.find(type);
+            if (fixed != kExrFixedSizes.end() && size != fixed->second)
+                throw InputError(where(part) + ": attribute '" + name + "' of type " + type + " declares " +
+                                 std::to_string(size) + " bytes; that type takes " + std::to_string(fixed->second));
+            const int64_t value_end = int64_t(in.tellg()) + size;
+            auto refuse_value = [&](const std::string& what) {
+                throw InputError(where(part) + ": attribute '" + name + "' of type " + type + ": " + what);
+            };
+            if (type == "chlist") {  // channels until an empty name: name, int32 type, 4 bytes, 2 int32 sampling
+                std::string channel;
+                for (read_name(channel); !channel.empty(); read_name(channel)) {
+                    in.seekg(16, std::ios::cur);
+                    if (int64_t(in.tellg()) > value_end) refuse_value("the channel list overruns its size");
+                }
+                if (int64_t(in.tellg()) != value_end) refuse_value("the channel list does not fill its size");
+            } else if (type == "stringvector") {  // int32 length, then that many bytes, to the end
+                while (int64_t(in.tellg()) < value_end) {
+                    int32_t length = 0;
+                    read_int(length);
+                    if (length < 0 || int64_t(in.tellg()) + length > value_end)
+                        refuse_value("a string of " + std::to_string(length) + " bytes overruns the attribute");
+                    in.seekg(length, std::ios::cur);
+                }
+                if (int64_t(in.tellg()) != value_end) refuse_value("the strings overrun the attribute");
+            } else if (type == "preview") {  // uint32 width, height, then 4 bytes per pixel
+                int32_t w = 0, h = 0;
+                if (size < 8) refuse_value("shorter than its size fields");
+                read_int(w), read_int(h);
+                if (uint64_t(uint32_t(w)) * uint64_t(uint32_t(h)) * 4 + 8 != uint64_t(size))
+                    refuse_value(std::to_string(uint32_t(w)) + " x " + std::to_string(uint32_t(h)) +
+                                 " preview pixels do not take its " + std::to_string(size) + " bytes");
+                in.seekg(value_end);
+            } else if (name == "chunkCount" && type == "int") {
                 int32_t chunks = 0;
                 read_int(chunks);
                 if (chunks < 0 || int64_t(chunks) * 8 > file_size)
                     throw InputError(where(part) + ": attribute 'chunkCount' is " + std::to_string(chunks) +
                                      ", more chunks than the file can index");
-            } else if ((name == "dataWindow" || name == "displayWindow") && type == "box2i" && size == 16) {
+            } else if ((name == "dataWindow" || name == "displayWindow") && type == "box2i") {
                 Imath::Box2i& box = name == "dataWindow" ? data : display;
                 read_int(box.min.x), read_int(box.min.y), read_int(box.max.x), read_int(box.max.y);
                 (name == "dataWindow" ? has_data : has_display) = true;
-            } else if (name == "tiles" && type == "tiledesc" && size == 9) {
+            } else if (name == "tiles" && type == "tiledesc") {
                 read_int(tile_w), read_int(tile_h);
                 in.seekg(1, std::ios::cur);  // level and rounding mode
             } else {
