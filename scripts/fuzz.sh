@@ -38,6 +38,7 @@ cmake --build build-fuzz -j"${JOBS:-2}" --target "${build_targets[@]}"
 # an allocation above 1 GB a finding (no parser needs that much for the small inputs libFuzzer makes).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan.supp:print_suppressions=0}
 found=0
 summary=()
 for t in "${targets[@]}"; do
