@@ -178,6 +178,9 @@ TEST(FuzzFindings, KeptInputsAreRefusedNamingTheFileAndWhy) {
         // OpenEXR read the next attribute from the wrong place and allocated 1.7 GB for a garbage size.
         {"exr/channel_list_size_lie.exr", [](const std::string& p) { read_range_images(p); },
          "part 0: attribute 'channels' of type chlist: the channel list does not fill its size"},
+        // An ASCII face index of 5.6e25: its message converted it to long long (undefined behaviour).
+        {"ply/index_beyond_integers.ply", [](const std::string& p) { read_triangle_mesh(p); },
+         "line 13: face index 5.55556e+25 is out of range (the file has 3 vertices)"},
         // A corrupt tree: OpenVDB read past the end of the file making nodes until memory ran out (and loaded
         // a bool from a byte that is neither 0 nor 1).
         {"vdb/counts_past_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },

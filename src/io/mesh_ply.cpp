@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iomanip>
+#include <sstream>
 #include <string>
 
 #include "mesh_parse.h"
@@ -124,6 +126,15 @@ int find_scalar(const Element& e, std::initializer_list<const char*> names) {
     return -1;
 }
 
+// A value read as double, for messages: integers as integers, whatever their size (a cast to an integer type
+// of a value beyond it would be undefined; ASCII bodies can hold any number where an index belongs).
+std::string number_text(double v) {
+    if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<long long>(v));
+    std::ostringstream s;
+    s << std::setprecision(9) << v;
+    return s.str();
+}
+
 template <class Values>
 PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t file_size) {
     PolyMesh mesh;
@@ -166,7 +177,7 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
                     const double n = values.next(prop.count_type, e.name, i, e.count);
                     // (A float count type is legal; beyond 2^32 it is no count, and would not convert.)
                     if (!(n >= 0 && n <= 4294967295.0) || n != std::floor(n))
-                        values.fail(e.name, i, "list length " + std::to_string(n) + " is not a count");
+                        values.fail(e.name, i, "list length " + number_text(n) + " is not a count");
                     const size_t len = static_cast<size_t>(n);
                     if (keep_list) {
                         if (len < 3)
@@ -178,9 +189,9 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
                         const double v = values.next(prop.type, e.name, i, e.count);
                         if (!keep_list) continue;
                         if (v != std::floor(v))
-                            values.fail(e.name, i, "face index " + std::to_string(v) + " is not an integer");
+                            values.fail(e.name, i, "face index " + number_text(v) + " is not an integer");
                         if (v < 0 || v >= static_cast<double>(vertex_count))
-                            values.fail(e.name, i, "face index " + std::to_string(static_cast<long long>(v)) +
+                            values.fail(e.name, i, "face index " + number_text(v) +
                                                        " is out of range (the file has " +
                                                        std::to_string(vertex_count) + " vertices)");
                         corners.push_back(static_cast<uint32_t>(v));
