@@ -27,9 +27,18 @@ if(RQ_FUZZ)
     message(FATAL_ERROR "RQ_FUZZ needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-14")
   endif()
   target_compile_options(rangequad_instrumentation INTERFACE -fsanitize=fuzzer-no-link)
-  # OpenVDB's reader has UB of its own on malformed files (fuzz/ubsan_ignorelist.txt); its only user here.
+endif()
+if(RQ_FUZZ OR RQ_SANITIZE)
+  # OpenVDB's reader has UB of its own on malformed files (fuzz/ubsan_ignorelist.txt), which the tests and the
+  # fuzzers feed it; vdb_source.cpp is the only file that reads with it. GCC has no ignore list: it skips
+  # those checks there instead.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(RQ_OPENVDB_UBSAN -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/ubsan_ignorelist.txt)
+  else()
+    set(RQ_OPENVDB_UBSAN -fno-sanitize=bool,alignment)
+  endif()
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/scene/vdb_source.cpp PROPERTIES
-    COMPILE_OPTIONS -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/ubsan_ignorelist.txt)
+    COMPILE_OPTIONS "${RQ_OPENVDB_UBSAN}")
 endif()
 
 # Debian ships only a find module for OpenVDB; its folder also holds stale FindTBB/FindOpenEXR

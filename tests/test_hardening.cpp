@@ -181,6 +181,9 @@ TEST(FuzzFindings, KeptInputsAreRefusedNamingTheFileAndWhy) {
         // An ASCII face index of 5.6e25: its message converted it to long long (undefined behaviour).
         {"ply/index_beyond_integers.ply", [](const std::string& p) { read_triangle_mesh(p); },
          "line 13: face index 5.55556e+25 is out of range (the file has 3 vertices)"},
+        // Two vertex elements, one with u v: read as one list with uv for some vertices only (an invalid mesh).
+        {"ply/two_vertex_elements.ply", [](const std::string& p) { read_triangle_mesh(p); },
+         "line 9: a second element 'vertex' (a PLY file has one)"},
         // A corrupt tree: OpenVDB read past the end of the file making nodes until memory ran out (and loaded
         // a bool from a byte that is neither 0 nor 1).
         {"vdb/counts_past_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },

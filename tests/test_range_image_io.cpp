@@ -120,7 +120,8 @@ rq::RangeImageSet synthetic_set() {
 
 void expect_same_bits(const std::vector<float>& a, const std::vector<float>& b) {
     ASSERT_EQ(a.size(), b.size());
-    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)));
+    if (!a.empty())  // (memcmp of an empty vector's null data() is undefined, even for 0 bytes)
+        EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)));
 }
 
 void expect_same_view(const rq::RangeView& a, const rq::RangeView& b) {
@@ -141,7 +142,8 @@ void expect_same_view(const rq::RangeView& a, const rq::RangeView& b) {
     ASSERT_EQ(a.normal.size(), b.normal.size());
     for (size_t i = 0; i < a.normal.size(); ++i) EXPECT_TRUE(a.normal[i] == b.normal[i]) << i;
     ASSERT_EQ(a.uv.size(), b.uv.size());
-    EXPECT_EQ(0, std::memcmp(a.uv.data(), b.uv.data(), a.uv.size() * sizeof(Eigen::Vector2f)));  // NaN too
+    if (!a.uv.empty())  // (as above)
+        EXPECT_EQ(0, std::memcmp(a.uv.data(), b.uv.data(), a.uv.size() * sizeof(Eigen::Vector2f)));  // NaN too
 }
 
 // Expects `f` to throw E with every one of `parts` in its message.

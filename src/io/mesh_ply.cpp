@@ -243,6 +243,11 @@ PolyMesh read_ply(const std::string& path, const std::string& bytes) {
             if (tokens.size() < 3 || !parse_int(tokens[2], count) || count < 0)
                 throw_at_line(path, ln, "expected 'element NAME COUNT'");
             if (count > 0xFFFFFFFFll) throw_at_line(path, ln, "element count " + std::to_string(count) + " is too large");
+            // A second vertex or face element would be read as more of the first, with other properties (uv
+            // for some vertices only, indices checked against the wrong count): fuzz finding.
+            for (const Element& e : elements)
+                if (e.name == tokens[1] && (e.name == "vertex" || e.name == "face"))
+                    throw_at_line(path, ln, "a second element '" + e.name + "' (a PLY file has one)");
             elements.push_back({std::string(tokens[1]), static_cast<size_t>(count), {}});
         } else if (key == "property") {
             if (elements.empty()) throw_at_line(path, ln, "'property' before any 'element'");
