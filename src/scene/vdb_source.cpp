@@ -588,6 +588,65 @@ Vec3 VdbSource::closest_point(const Vec3& p) const {
     return q;
 }
 
+// OpenVDB sizes a string (and a metadata value) by the length the file declares before reading it: a corrupt
+// length made it allocate and zero 4 GB for a 10 KB file (fuzz finding). Walks what comes before the first
+// tree, as io::Stream reads it, and refuses a length beyond the end of the file: the header, the file's
+// metadata, then per grid its descriptor (names, three positions), compression flags and metadata; a grid
+// whose end position is known is skipped to the next. Files older than format 222 are left to OpenVDB.
+void check_vdb_lengths(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path + ": cannot open the file");
+    in.seekg(0, std::ios::end);
+    const int64_t file_size = int64_t(in.tellg());
+    in.seekg(0);
+    auto truncated = [&] { return IoError(path + ": not a readable OpenVDB file (it ends before the data it declares)"); };
+    auto read = [&](void* out, size_t bytes) {
+        if (!in.read(static_cast<char*>(out), std::streamsize(bytes))) throw truncated();
+    };
+    auto u32 = [&] {
+        uint32_t v = 0;
+        read(&v, 4);  // OpenVDB writes host (little-endian) order
+        return v;
+    };
+    auto skip = [&](uint64_t bytes, const std::string& what) {
+        const int64_t left = file_size - int64_t(in.tellg());
+        if (bytes > uint64_t(left))
+            throw IoError(path + ": not a readable OpenVDB file (" + what + " declares " + std::to_string(bytes) +
+                          " bytes, more than the " + std::to_string(left) + " left in the file: truncated or corrupt)");
+        in.seekg(std::streamoff(bytes), std::ios::cur);
+    };
+    auto string = [&](const std::string& what) { skip(u32(), what); };
+    auto metadata = [&](const std::string& owner) {
+        const uint32_t count = u32();
+        for (uint32_t i = 0; i < count; ++i) {
+            string(owner + " metadata name");
+            string(owner + " metadata type");
+            skip(u32(), owner + " metadata value");
+        }
+    };
+    int64_t magic = 0;
+    read(&magic, 8);
+    if (magic != 0x56444220) return;  // not a .vdb: OpenVDB says so
+    const uint32_t version = u32();
+    if (version < 222) return;
+    skip(4 + 4 + 1 + 36, "the header");  // library version, hasGridOffsets, UUID
+    metadata("the file's");
+    const uint32_t grids = u32();
+    for (uint32_t g = 0; g < grids; ++g) {
+        const std::string grid = "grid " + std::to_string(g) + "'s";
+        string(grid + " name");
+        string(grid + " type");
+        string(grid + " instance parent");
+        int64_t positions[3];
+        read(positions, sizeof positions);  // grid, block and end position (0 when written to a stream)
+        u32();                              // compression flags
+        metadata(grid);
+        const int64_t end = positions[2];
+        if (!(end > int64_t(in.tellg()) && end <= file_size)) return;  // unknown extent: the rest is OpenVDB's
+        in.seekg(end);
+    }
+}
+
 std::string grid_list(const openvdb::GridPtrVec& grids) {
     std::string out;
     for (const auto& gptr : grids) {
@@ -610,6 +669,7 @@ std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbS
     // and, past its end, would go on making nodes from failed reads until memory runs out (a 10 KB file with a
     // corrupt child count took all of it). Every grid is read (grids are small next to the memory a scene
     // needs); the one wanted is kept.
+    check_vdb_lengths(path);
     openvdb::GridPtrVecPtr grids;
     openvdb::MetaMap::Ptr file_meta;
     try {
