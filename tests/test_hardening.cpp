@@ -187,6 +187,9 @@ TEST(FuzzFindings, KeptInputsAreRefusedNamingTheFileAndWhy) {
         // A metadata value's length of 4 GB: OpenVDB allocated and zeroed it before reading (15 s, 4.2 GB).
         {"vdb/metadata_length_beyond_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },
          "grid 0's metadata value declares 4294901770 bytes, more than the 10395 left in the file"},
+        // A nearly singular transform: OpenVDB's ArithmeticError escaped from inside the source.
+        {"vdb/singular_transform.vdb", [](const std::string& p) { load_vdb_source(p); },
+         "grid 'density' has a singular transform"},
         // A corrupt tree: OpenVDB read past the end of the file making nodes until memory ran out (and loaded
         // a bool from a byte that is neither 0 nor 1).
         {"vdb/counts_past_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },

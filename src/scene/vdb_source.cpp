@@ -713,6 +713,17 @@ std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbS
                          ") transform, which is not supported");
     const FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(chosen);
     if (!grid) throw IoError(path + ": cannot read grid '" + name + "'");
+    // The source inverts the transform: a (nearly) singular one made OpenVDB throw ArithmeticError from
+    // inside the source's constructor (fuzz finding).
+    try {
+        const openvdb::Vec3d voxel = grid->voxelSize();
+        (void)grid->transform().baseMap()->getAffineMap();
+        for (int a = 0; a < 3; ++a)
+            if (!(std::isfinite(voxel[a]) && voxel[a] > 0.0))
+                throw InputError(path + ": grid '" + name + "': the voxel size must be positive and finite");
+    } catch (const openvdb::Exception& e) {
+        throw InputError(path + ": grid '" + name + "' has a singular transform (" + e.what() + ")");
+    }
     grids.reset();  // the others
 
     const bool level_set = grid->getGridClass() == openvdb::GRID_LEVEL_SET;
