@@ -187,6 +187,9 @@ TEST(FuzzFindings, KeptInputsAreRefusedNamingTheFileAndWhy) {
         // A metadata value's length of 4 GB: OpenVDB allocated and zeroed it before reading (15 s, 4.2 GB).
         {"vdb/metadata_length_beyond_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },
          "grid 0's metadata value declares 4294901770 bytes, more than the 10395 left in the file"},
+        // The same for the name of a grid's transform type (1.7 GB).
+        {"vdb/transform_name_beyond_the_end.vdb", [](const std::string& p) { load_vdb_source(p); },
+         "grid 0's transform type declares 1694564352 bytes, more than the 18 left in the file"},
         // A nearly singular transform: OpenVDB's ArithmeticError escaped from inside the source.
         {"vdb/singular_transform.vdb", [](const std::string& p) { load_vdb_source(p); },
          "grid 'density' has a singular transform"},

@@ -591,8 +591,9 @@ Vec3 VdbSource::closest_point(const Vec3& p) const {
 // OpenVDB sizes a string (and a metadata value) by the length the file declares before reading it: a corrupt
 // length made it allocate and zero 4 GB for a 10 KB file (fuzz finding). Walks what comes before the first
 // tree, as io::Stream reads it, and refuses a length beyond the end of the file: the header, the file's
-// metadata, then per grid its descriptor (names, three positions), compression flags and metadata; a grid
-// whose end position is known is skipped to the next. Files older than format 222 are left to OpenVDB.
+// metadata, then per grid its descriptor (names, three positions), compression flags, metadata and the name of
+// its transform's type; a grid whose end position is known is skipped to the next. Files older than format
+// 222 are left to OpenVDB.
 void check_vdb_lengths(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(path + ": cannot open the file");
@@ -641,6 +642,7 @@ void check_vdb_lengths(const std::string& path) {
         read(positions, sizeof positions);  // grid, block and end position (0 when written to a stream)
         u32();                              // compression flags
         metadata(grid);
+        string(grid + " transform type");   // the transform's own data follows: fixed by its type
         const int64_t end = positions[2];
         if (!(end > int64_t(in.tellg()) && end <= file_size)) return;  // unknown extent: the rest is OpenVDB's
         in.seekg(end);
