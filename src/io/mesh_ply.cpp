@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iomanip>
+#include <sstream>
 #include <string>
 
 #include "mesh_parse.h"
@@ -124,6 +126,15 @@ int find_scalar(const Element& e, std::initializer_list<const char*> names) {
     return -1;
 }
 
+// A value read as double, for messages: integers as integers, whatever their size (a cast to an integer type
+// of a value beyond it would be undefined; ASCII bodies can hold any number where an index belongs).
+std::string number_text(double v) {
+    if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<long long>(v));
+    std::ostringstream s;
+    s << std::setprecision(9) << v;
+    return s.str();
+}
+
 template <class Values>
 PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t file_size) {
     PolyMesh mesh;
@@ -150,6 +161,9 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
             if (is_face && prop.is_list && (prop.name == "vertex_indices" || prop.name == "vertex_index"))
                 indices = static_cast<int>(p);
         }
+        // An element without properties has nothing in the body, however many the header counts (looping
+        // over a count of 4 billion would only take time).
+        if (e.properties.empty()) continue;
         // Reserve no more than the file could hold, whatever the header claims.
         if (is_vertex) mesh.positions.reserve(std::min(e.count, file_size / 3));
         if (is_vertex && wanted[3] >= 0) mesh.uv.reserve(std::min(e.count, file_size / 5));
@@ -161,8 +175,9 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
                 const bool keep_list = static_cast<int>(p) == indices;
                 if (prop.is_list) {
                     const double n = values.next(prop.count_type, e.name, i, e.count);
-                    if (n < 0 || n != std::floor(n))
-                        values.fail(e.name, i, "list length " + std::to_string(n) + " is not a count");
+                    // (A float count type is legal; beyond 2^32 it is no count, and would not convert.)
+                    if (!(n >= 0 && n <= 4294967295.0) || n != std::floor(n))
+                        values.fail(e.name, i, "list length " + number_text(n) + " is not a count");
                     const size_t len = static_cast<size_t>(n);
                     if (keep_list) {
                         if (len < 3)
@@ -174,9 +189,9 @@ PolyMesh read_body(const std::vector<Element>& elements, Values& values, size_t 
                         const double v = values.next(prop.type, e.name, i, e.count);
                         if (!keep_list) continue;
                         if (v != std::floor(v))
-                            values.fail(e.name, i, "face index " + std::to_string(v) + " is not an integer");
+                            values.fail(e.name, i, "face index " + number_text(v) + " is not an integer");
                         if (v < 0 || v >= static_cast<double>(vertex_count))
-                            values.fail(e.name, i, "face index " + std::to_string(static_cast<long long>(v)) +
+                            values.fail(e.name, i, "face index " + number_text(v) +
                                                        " is out of range (the file has " +
                                                        std::to_string(vertex_count) + " vertices)");
                         corners.push_back(static_cast<uint32_t>(v));
@@ -228,6 +243,11 @@ PolyMesh read_ply(const std::string& path, const std::string& bytes) {
             if (tokens.size() < 3 || !parse_int(tokens[2], count) || count < 0)
                 throw_at_line(path, ln, "expected 'element NAME COUNT'");
             if (count > 0xFFFFFFFFll) throw_at_line(path, ln, "element count " + std::to_string(count) + " is too large");
+            // A second vertex or face element would be read as more of the first, with other properties (uv
+            // for some vertices only, indices checked against the wrong count): fuzz finding.
+            for (const Element& e : elements)
+                if (e.name == tokens[1] && (e.name == "vertex" || e.name == "face"))
+                    throw_at_line(path, ln, "a second element '" + e.name + "' (a PLY file has one)");
             elements.push_back({std::string(tokens[1]), static_cast<size_t>(count), {}});
         } else if (key == "property") {
             if (elements.empty()) throw_at_line(path, ln, "'property' before any 'element'");

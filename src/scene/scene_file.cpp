@@ -94,6 +94,10 @@ public:
 
 private:
     std::string source_;
+    // Nodes being parsed, outermost first: node() recurses per level and so do the SDF tree's evaluations, so
+    // the depth is bounded (20000 nested transforms overflowed the stack; a fuzz-found kind of input).
+    static constexpr int kMaxNodeNesting = 256;
+    mutable int node_depth_ = 0;
     SdfNodePtr primitive_or_operation(const json& j, const std::string& type, const std::string& at) const;
     Mat4 node_transform(const json& j, const std::string& at) const;
 };
@@ -163,6 +167,12 @@ Mat4 Parser::node_transform(const json& j, const std::string& at) const {
 }
 
 SdfNodePtr Parser::node(const json& j, const std::string& at) const {
+    struct Level {
+        int& depth;
+        ~Level() { --depth; }
+    } level{++node_depth_};
+    if (node_depth_ > kMaxNodeNesting)
+        fail(at, "nodes nested deeper than " + std::to_string(kMaxNodeNesting) + " levels");
     if (!j.is_object()) fail(at, "a scene node must be an object with a \"type\", got " + type_name(j));
     const json& type_j = required(j, "type", at);
     if (!type_j.is_string()) fail(at + "/type", "must be a string");
@@ -251,30 +261,11 @@ SdfNodePtr Parser::primitive_or_operation(const json& j, const std::string& type
     fail(at + "/type", "unhandled node type '" + type + "'");
 }
 
-// Converts nlohmann's byte offset into a line and column.
-std::string line_and_column(const std::string& text, size_t byte) {
-    size_t line = 1, col = 1;
-    for (size_t i = 0; i < text.size() && i + 1 < byte; ++i) {
-        if (text[i] == '\n') ++line, col = 1;
-        else ++col;
-    }
-    return "line " + std::to_string(line) + ", column " + std::to_string(col);
-}
 
 }  // namespace
 
 SceneFile parse_scene_json(const std::string& text, const std::string& source_name) {
-    json doc;
-    try {
-        doc = json::parse(text);
-    } catch (const json::parse_error& e) {
-        std::string what = e.what();
-        // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: ...";
-        // keep its explanation after the location and put our own location first.
-        const auto colon = what.find(": ", what.find("parse error"));
-        const std::string why = colon == std::string::npos ? what : what.substr(colon + 2);
-        throw InputError(source_name + ": " + line_and_column(text, e.byte) + ": malformed JSON: " + why);
-    }
+    const json doc = json_fields::parse_document(text, source_name);
     const Parser p(source_name);
     if (!doc.is_object()) p.fail("", "a scene file must be a JSON object with a \"root\" node");
     if (doc.contains("expect"))

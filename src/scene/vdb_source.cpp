@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <mutex>
 #include <sstream>
 
 #include <openvdb/openvdb.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/math/DDA.h>
 #include <openvdb/math/Ray.h>
 #include <openvdb/tools/Prune.h>
@@ -586,6 +588,67 @@ Vec3 VdbSource::closest_point(const Vec3& p) const {
     return q;
 }
 
+// OpenVDB sizes a string (and a metadata value) by the length the file declares before reading it: a corrupt
+// length made it allocate and zero 4 GB for a 10 KB file (fuzz finding). Walks what comes before the first
+// tree, as io::Stream reads it, and refuses a length beyond the end of the file: the header, the file's
+// metadata, then per grid its descriptor (names, three positions), compression flags, metadata and the name of
+// its transform's type; a grid whose end position is known is skipped to the next. Files older than format
+// 222 are left to OpenVDB.
+void check_vdb_lengths(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path + ": cannot open the file");
+    in.seekg(0, std::ios::end);
+    const int64_t file_size = int64_t(in.tellg());
+    in.seekg(0);
+    auto truncated = [&] { return IoError(path + ": not a readable OpenVDB file (it ends before the data it declares)"); };
+    auto read = [&](void* out, size_t bytes) {
+        if (!in.read(static_cast<char*>(out), std::streamsize(bytes))) throw truncated();
+    };
+    auto u32 = [&] {
+        uint32_t v = 0;
+        read(&v, 4);  // OpenVDB writes host (little-endian) order
+        return v;
+    };
+    auto skip = [&](uint64_t bytes, const std::string& what) {
+        const int64_t left = file_size - int64_t(in.tellg());
+        if (bytes > uint64_t(left))
+            throw IoError(path + ": not a readable OpenVDB file (" + what + " declares " + std::to_string(bytes) +
+                          " bytes, more than the " + std::to_string(left) + " left in the file: truncated or corrupt)");
+        in.seekg(std::streamoff(bytes), std::ios::cur);
+    };
+    auto string = [&](const std::string& what) { skip(u32(), what); };
+    auto metadata = [&](const std::string& owner) {
+        const uint32_t count = u32();
+        for (uint32_t i = 0; i < count; ++i) {
+            string(owner + " metadata name");
+            string(owner + " metadata type");
+            skip(u32(), owner + " metadata value");
+        }
+    };
+    int64_t magic = 0;
+    read(&magic, 8);
+    if (magic != 0x56444220) return;  // not a .vdb: OpenVDB says so
+    const uint32_t version = u32();
+    if (version < 222) return;
+    skip(4 + 4 + 1 + 36, "the header");  // library version, hasGridOffsets, UUID
+    metadata("the file's");
+    const uint32_t grids = u32();
+    for (uint32_t g = 0; g < grids; ++g) {
+        const std::string grid = "grid " + std::to_string(g) + "'s";
+        string(grid + " name");
+        string(grid + " type");
+        string(grid + " instance parent");
+        int64_t positions[3];
+        read(positions, sizeof positions);  // grid, block and end position (0 when written to a stream)
+        u32();                              // compression flags
+        metadata(grid);
+        string(grid + " transform type");   // the transform's own data follows: fixed by its type
+        const int64_t end = positions[2];
+        if (!(end > int64_t(in.tellg()) && end <= file_size)) return;  // unknown extent: the rest is OpenVDB's
+        in.seekg(end);
+    }
+}
+
 std::string grid_list(const openvdb::GridPtrVec& grids) {
     std::string out;
     for (const auto& gptr : grids) {
@@ -604,47 +667,66 @@ std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbS
         if (std::filesystem::exists(path, ec)) throw IoError(path + ": not a regular file");
         throw IoError(path + ": no such file");
     }
-    openvdb::io::File file(path);
-    openvdb::GridPtrVecPtr headers;
+    // Read through a stream that throws at the end of the file: OpenVDB's reader trusts the counts in the file
+    // and, past its end, would go on making nodes from failed reads until memory runs out (a 10 KB file with a
+    // corrupt child count took all of it). Every grid is read (grids are small next to the memory a scene
+    // needs); the one wanted is kept.
+    check_vdb_lengths(path);
+    openvdb::GridPtrVecPtr grids;
     openvdb::MetaMap::Ptr file_meta;
     try {
-        file.open(/*delayLoad=*/false);  // read everything now: the file may change after loading
-        headers = file.readAllGridMetadata();
-        file_meta = file.getMetadata();
+        std::ifstream in(path, std::ios::binary);
+        if (!in) throw IoError(path + ": cannot open the file");
+        in.exceptions(std::ios::failbit | std::ios::badbit | std::ios::eofbit);
+        openvdb::io::Stream stream(in, /*delayLoad=*/false);
+        grids = stream.getGrids();
+        file_meta = stream.getMetadata();
+    } catch (const Error&) {
+        throw;
+    } catch (const std::ios_base::failure&) {
+        throw IoError(path + ": not a readable OpenVDB file (it ends before the data it declares)");
+    } catch (const std::bad_alloc&) {
+        throw InputError(path + ": not a readable OpenVDB file (it declares sizes too large to allocate)");
     } catch (const std::exception& e) {
         throw IoError(path + ": not a readable OpenVDB file (" + e.what() + ")");
     }
+    if (!grids || !file_meta) throw IoError(path + ": not a readable OpenVDB file");
 
-    openvdb::GridBase::Ptr header;
+    openvdb::GridBase::Ptr chosen;
     if (!options.grid_name.empty()) {
-        for (const auto& h : *headers)
-            if (h->getName() == options.grid_name) header = h;
-        if (!header)
+        for (const auto& g : *grids)
+            if (!chosen && g->getName() == options.grid_name) chosen = g;
+        if (!chosen)
             throw InputError(path + ": no grid named '" + options.grid_name + "' (grids: " +
-                             (headers->empty() ? std::string("none") : grid_list(*headers)) + ")");
-        if (!header->isType<FloatGrid>())
-            throw InputError(path + ": grid '" + options.grid_name + "' holds " + header->valueType() +
+                             (grids->empty() ? std::string("none") : grid_list(*grids)) + ")");
+        if (!chosen->isType<FloatGrid>())
+            throw InputError(path + ": grid '" + options.grid_name + "' holds " + chosen->valueType() +
                              " values, not float");
     } else {
-        for (const auto& h : *headers)
-            if (!header && h->isType<FloatGrid>()) header = h;
-        if (!header)
+        for (const auto& g : *grids)
+            if (!chosen && g->isType<FloatGrid>()) chosen = g;
+        if (!chosen)
             throw InputError(path + ": no float grid (the file has" +
-                             (headers->empty() ? std::string(" no grids") : ": " + grid_list(*headers)) + ")");
+                             (grids->empty() ? std::string(" no grids") : ": " + grid_list(*grids)) + ")");
     }
-    const std::string name = header->getName();
-    if (!header->transform().isLinear())
-        throw InputError(path + ": grid '" + name + "' has a non-linear (" + header->transform().mapType() +
+    const std::string name = chosen->getName();
+    if (!chosen->transform().isLinear())
+        throw InputError(path + ": grid '" + name + "' has a non-linear (" + chosen->transform().mapType() +
                          ") transform, which is not supported");
-
-    FloatGrid::Ptr grid;
-    try {
-        grid = openvdb::gridPtrCast<FloatGrid>(file.readGrid(name));
-        file.close();
-    } catch (const std::exception& e) {
-        throw IoError(path + ": cannot read grid '" + name + "' (" + e.what() + ")");
-    }
+    const FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(chosen);
     if (!grid) throw IoError(path + ": cannot read grid '" + name + "'");
+    // The source inverts the transform: a (nearly) singular one made OpenVDB throw ArithmeticError from
+    // inside the source's constructor (fuzz finding).
+    try {
+        const openvdb::Vec3d voxel = grid->voxelSize();
+        (void)grid->transform().baseMap()->getAffineMap();
+        for (int a = 0; a < 3; ++a)
+            if (!(std::isfinite(voxel[a]) && voxel[a] > 0.0))
+                throw InputError(path + ": grid '" + name + "': the voxel size must be positive and finite");
+    } catch (const openvdb::Exception& e) {
+        throw InputError(path + ": grid '" + name + "' has a singular transform (" + e.what() + ")");
+    }
+    grids.reset();  // the others
 
     const bool level_set = grid->getGridClass() == openvdb::GRID_LEVEL_SET;
     double iso = 0;
