@@ -345,3 +345,30 @@ TEST_F(Cli, NonPositiveQuadCountOrSizeIsRefusedInWords) {
         EXPECT_FALSE(fs::exists(path("ball.obj")));
     }
 }
+
+// The log names the steps within the stages too, in the pipeline's order: the atlas's, the field's and the
+// parametrization's steps, then the rounding rounds with their counts (the last with every integer rounded).
+TEST_F(Cli, LogNamesTheStepsWithinTheStagesInOrder) {
+    write("ball.json", R"({"root": {"type": "sphere", "radius": 1}})");
+    const CliRun r = run("--log " + path("p.jsonl") + " param " + path("ball.json") + " --resolution 40 --quads 60 -q");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(path("p.jsonl"));
+    std::vector<std::string> steps;
+    size_t rounded = 0, integers = 0;
+    for (std::string line; std::getline(in, line);) {
+        const nlohmann::json e = nlohmann::json::parse(line);
+        if (e["event"] != "progress" || e["stage"] == "rendering") continue;
+        if (e["stage"] == "rounding") {
+            EXPECT_GE(e["done"].get<size_t>(), rounded);
+            rounded = e["done"], integers = e["all"];
+            continue;
+        }
+        EXPECT_EQ(rounded, 0u) << "a step after the rounding: " << e["stage"];
+        steps.push_back(e["stage"]);
+    }
+    EXPECT_EQ(steps, (std::vector<std::string>{"atlas: triangulation", "atlas: overlaps", "atlas: closure", "atlas: weights",
+                                               "field: features", "field: graph", "field: solve", "field: topology", "param: setup",
+                                               "param: translation reduction", "param: assembly", "param: solve"}));
+    EXPECT_GT(integers, 0u);
+    EXPECT_EQ(rounded, integers);
+}

@@ -472,8 +472,12 @@ std::function<void(const std::string&, size_t, size_t)> step_progress(bool quiet
     const bool show = !quiet && isatty(fileno(stderr));
     if (!show && !run_log.active()) return nullptr;
     return [show](const std::string& step, size_t done, size_t all) {
-        run_log.write({{"event", "progress"}, {"stage", step}, {"done", done}, {"all", all}});
-        if (show) std::fprintf(stderr, "           %s %zu/%zu\n", step.c_str(), done, all);
+        nlohmann::json event = {{"event", "progress"}, {"stage", step}};
+        if (all > 0) event["done"] = done, event["all"] = all;
+        run_log.write(event);
+        if (!show) return;
+        if (all > 0) std::fprintf(stderr, "           %s %zu/%zu\n", step.c_str(), done, all);
+        else std::fprintf(stderr, "           %s\n", step.c_str());
     };
 }
 

@@ -107,9 +107,14 @@ Atlas build_atlas(const RangeImageSet& set, const AtlasOptions& options) {
     check_set(set);
     Atlas atlas;
     atlas_detail::BuildContext ctx;
+    auto step = [&](const char* name) {
+        if (options.progress) options.progress(name);
+    };
+    step("triangulation");
     auto t0 = std::chrono::steady_clock::now();
     atlas_detail::triangulate_images(set, options, atlas, ctx);
     atlas.stats.seconds_triangulation = seconds_since(t0);
+    step("overlaps");
     t0 = std::chrono::steady_clock::now();
     ctx.centroid.resize(atlas.triangle_count());
     tbb::parallel_for(size_t(0), atlas.triangle_count(), [&](size_t t) {
@@ -118,9 +123,11 @@ Atlas build_atlas(const RangeImageSet& set, const AtlasOptions& options) {
     });
     auto closure_candidates = atlas_detail::find_overlaps(options, ctx, atlas);
     atlas.stats.seconds_overlaps = seconds_since(t0);
+    step("closure");
     t0 = std::chrono::steady_clock::now();
     atlas_detail::close_overlaps(options, ctx, std::move(closure_candidates), atlas);
     atlas.stats.seconds_closure = seconds_since(t0);
+    step("weights");
     t0 = std::chrono::steady_clock::now();
     atlas_detail::compute_energy_weights(options, ctx, atlas);
     atlas.stats.seconds_weights = seconds_since(t0);

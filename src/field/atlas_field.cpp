@@ -470,6 +470,10 @@ std::vector<SurfaceSingularity> merge_singularities(const Atlas& atlas, std::vec
 AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, const AtlasFieldOptions& options) {
     const size_t n = atlas.triangle_count();
     AtlasField out;
+    auto step = [&](const char* name) {
+        if (options.progress) options.progress(name);
+    };
+    step("features");
     auto t0 = std::chrono::steady_clock::now();
     SurfaceFeatures features;
     if (options.given_directions.empty() && (options.crease_constraints || options.curvature_alignment > 0.0)) {
@@ -489,9 +493,11 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
     }
     out.seconds_features = seconds_since(t0);
 
+    step("graph");
     t0 = std::chrono::steady_clock::now();
     FieldGraph graph = make_field_graph(atlas, set, features, options, out.edges);
     out.seconds_graph = seconds_since(t0);
+    step("solve");
     const auto t_solver = std::chrono::steady_clock::now();
     std::vector<Vec3> u(n);
     if (!options.given_directions.empty()) {
@@ -512,6 +518,7 @@ AtlasField compute_atlas_field(const Atlas& atlas, const RangeImageSet& set, con
     out.seconds_solver = seconds_since(t_solver);
     out.seconds_solve = seconds_since(t0);
 
+    step("topology");
     t0 = std::chrono::steady_clock::now();
     out.removed.assign(n, 0);
     mark_spanning_tree(out.edges, graph.edge_weight, out.removed, n, out.components);

@@ -182,6 +182,7 @@ void add_complex_constraint(const std::vector<std::pair<uint32_t, Complex>>& ter
 
 Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& field, const ParamOptions& options) {
     check_options(options);
+    if (options.progress) options.progress("setup");
     const auto t_setup = std::chrono::steady_clock::now();
     const size_t nt = atlas.triangle_count();
     if (field.direction.size() != nt)
@@ -240,6 +241,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     }
     st.seconds_setup = seconds_since(t_setup);
 
+    if (options.progress) options.progress("translation reduction");
     const auto t_reduce = std::chrono::steady_clock::now();
     const TranslationReduction reduction = reduce_translations(nt, graph.edges, fans);
     fans.clear();
@@ -251,6 +253,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
     st.seconds_reduction = seconds_since(t_reduce);
 
     // Corner groups.
+    if (options.progress) options.progress("assembly");
     const auto t_assembly = std::chrono::steady_clock::now();
     VariableLayout layout;
     {
@@ -396,6 +399,7 @@ Parametrization compute_parametrization(const Atlas& atlas, const AtlasField& fi
             std::fclose(f);
         }
     }
+    if (options.progress) options.progress("solve");
     const auto t_solve = std::chrono::steady_clock::now();
     MixedIntegerOptions mi;
     mi.round_integers = options.round_integers;

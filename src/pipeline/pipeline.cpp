@@ -63,14 +63,22 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
         }
     }
     const RangeImageSet& images = *images_ptr;
+    AtlasOptions atlas_options = options.atlas;
+    AtlasFieldOptions field_options = options.field;
+    if (options.step_progress) {
+        atlas_options.progress = [&](const std::string& s) { options.step_progress("atlas: " + s, 0, 0); };
+        field_options.progress = [&](const std::string& s) { options.step_progress("field: " + s, 0, 0); };
+    }
     stage("atlas");
-    out.seconds.atlas = timed([&] { out.atlas = build_atlas(images, options.atlas); });
+    out.seconds.atlas = timed([&] { out.atlas = build_atlas(images, atlas_options); });
     stage("field");
-    out.seconds.field = timed([&] { out.field = compute_atlas_field(out.atlas, images, options.field); });
+    out.seconds.field = timed([&] { out.field = compute_atlas_field(out.atlas, images, field_options); });
     stage("param");
     ParamOptions param = options.param;
-    if (options.step_progress)
+    if (options.step_progress) {
+        param.progress = [&](const std::string& s) { options.step_progress("param: " + s, 0, 0); };
         param.rounding_progress = [&](size_t done, size_t all) { options.step_progress("rounding", done, all); };
+    }
     out.seconds.param = timed([&] { out.param = compute_parametrization(out.atlas, out.field, param); });
     return out;
 }

@@ -17,6 +17,7 @@
 // Triangle ids. Kept triangles of all images are numbered 0 .. triangle_count() - 1, image by image, cell
 // by cell in row-major order, half 0 before half 1. Overlaps are stored per triangle in CSR form.
 #include <array>
+#include <functional>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -53,6 +54,8 @@ struct AtlasOptions {
     // estimated by counting, at each sample, the triangles of other images covering it).
     // The samples are the centroids of the k x k congruent sub-triangles of T, k = ceil(sqrt(samples)).
     int energy_weight_samples = 16;
+    // Called from the calling thread as each step starts: "triangulation", "overlaps", "closure", "weights".
+    std::function<void(const std::string&)> progress;
 };
 
 // One range image of the atlas: its camera, and the triangles kept on its grid.

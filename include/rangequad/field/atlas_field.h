@@ -6,6 +6,7 @@
 // zero across tree edges; the rotation r_ij (a multiple of pi/2) on every other edge; triangles removed to
 // break 3-cycles that violate the rotation cycle condition; and the singularities.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,8 @@ struct AtlasFieldOptions {
     bool clear_around_carriers = true;
     // Optional: a field given by the user (see read_field_file); when set, nothing is solved.
     std::vector<Vec3f> given_directions;
+    // Called from the calling thread as each step starts: "features", "graph", "solve", "topology".
+    std::function<void(const std::string&)> progress;
 };
 
 // One edge of the overlap graph G_ov, a < b.

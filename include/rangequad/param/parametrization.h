@@ -80,6 +80,9 @@ struct ParamOptions {
     // uncovered. 0, or at least the atlas's max_view_angle_deg, parametrizes every atlas triangle.
     double view_selection_angle_deg = 35.0;
     int view_selection_margin = 2;   // vertex rings (about pixels) of overlap kept around each image's region
+    // Called from the calling thread as each step starts: "setup", "translation reduction", "assembly",
+    // "solve".
+    std::function<void(const std::string&)> progress;
     // Called from the calling thread after each round of the mixed-integer rounding (integers rounded so
     // far, their total).
     std::function<void(size_t rounded, size_t total)> rounding_progress;

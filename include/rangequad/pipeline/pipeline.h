@@ -47,8 +47,9 @@ struct PipelineOptions {
     size_t max_param_samples = 0;
     // Called from the calling thread before each stage with its name ("atlas", "field", "param", ...).
     std::function<void(const std::string&)> progress;
-    // Called from the calling thread within a stage that takes a while: (step, done, all). Today the
-    // parametrization's rounding: ("rounding", integers rounded so far, all of them).
+    // Called from the calling thread within a stage that takes a while: (step, done, all). The atlas's and
+    // the field's steps as they start ("atlas: overlaps", 0, 0), and the parametrization's rounding after
+    // each round ("rounding", integers rounded so far, all of them).
     std::function<void(const std::string&, size_t, size_t)> step_progress;
 };
 
