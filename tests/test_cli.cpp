@@ -323,8 +323,8 @@ TEST_F(Cli, LogIsJsonLinesFromStartToEndWithTheExitCode) {
         if (e["event"] == "progress") rendered = e["done"], views = e["all"];
     }
     EXPECT_EQ(stages, (std::vector<std::string>{"voxel quads", "check"}));
-    EXPECT_GT(views, 0);
-    EXPECT_EQ(rendered, views);
+    EXPECT_EQ(views, 0);  // voxel quads of a source with a distance need no views: none are rendered
+    EXPECT_EQ(rendered, 0);
 
     const CliRun bad = run("--log " + path("bad.jsonl") + " mesh " + path("missing.json") + " -q -o " + path("x.obj"));
     EXPECT_EQ(bad.code, 2);
@@ -354,10 +354,15 @@ TEST_F(Cli, LogNamesTheStepsWithinTheStagesInOrder) {
     ASSERT_EQ(r.code, 0) << r.err;
     std::ifstream in(path("p.jsonl"));
     std::vector<std::string> steps;
-    size_t rounded = 0, integers = 0;
+    size_t rounded = 0, integers = 0, rendered = 0, views = 0;
     for (std::string line; std::getline(in, line);) {
         const nlohmann::json e = nlohmann::json::parse(line);
-        if (e["event"] != "progress" || e["stage"] == "rendering") continue;
+        if (e["event"] == "progress" && e["stage"] == "rendering") {
+            EXPECT_TRUE(steps.empty()) << "rendering after " << steps.back();
+            rendered = e["done"], views = e["all"];
+            continue;
+        }
+        if (e["event"] != "progress") continue;
         if (e["stage"] == "rounding") {
             EXPECT_GE(e["done"].get<size_t>(), rounded);
             rounded = e["done"], integers = e["all"];
@@ -371,4 +376,29 @@ TEST_F(Cli, LogNamesTheStepsWithinTheStagesInOrder) {
                                                "param: translation reduction", "param: assembly", "param: solve"}));
     EXPECT_GT(integers, 0u);
     EXPECT_EQ(rounded, integers);
+    EXPECT_EQ(views, 26u);  // the parametrization needs the views: all rendered first
+    EXPECT_EQ(rendered, views);
+}
+
+// `mesh` renders no views when the quads will be voxel quads of a source with a distance: with --method
+// voxel, and with auto when the samples expected are well above the parametrization's budget (it says why,
+// in the stats' fallback reason). The mesh is the same kind either way: valid, closed, of the solid's genus.
+TEST_F(Cli, MeshSkipsTheRenderingWhenVoxelQuadsNeedNoViews) {
+    write("ring.json", R"({"root": {"type": "torus", "major_radius": 1, "minor_radius": 0.3}})");
+    const CliRun r = run("mesh " + path("ring.json") + " --quads 1500 --max-param-samples 1000 -o " + path("ring.obj") + " --stats " +
+                         path("ring.json.stats"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("views not rendered"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find(" views at "), std::string::npos) << r.out;  // the rendering's summary line
+    std::ifstream in(path("ring.json.stats"));
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["method"], "voxel");
+    EXPECT_NE(j["fallback_reason"].get<std::string>().find("not rendered"), std::string::npos) << j["fallback_reason"];
+    EXPECT_TRUE(j["valid"].get<bool>());
+    EXPECT_EQ(j["genus"], nlohmann::json::array({1}));
+    EXPECT_NEAR(j["quads"].get<double>(), 1500.0, 0.25 * 1500.0);
+    // Within the budget the views are rendered and the parametrization is tried.
+    const CliRun p = run("mesh " + path("ring.json") + " --quads 100 --resolution 40 -o " + path("ring2.obj"));
+    EXPECT_EQ(p.out.find("views not rendered"), std::string::npos) << p.out;
+    EXPECT_NE(p.out.find(" views at "), std::string::npos) << p.out;
 }
