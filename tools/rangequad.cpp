@@ -269,19 +269,23 @@ struct QuadTarget {
     size_t max_param_samples = 0;
     // Voxel quads need no range images when the source has a distance: with this set, the views are not
     // rendered when the method is voxel, or auto and the samples expected at the chosen resolution are well
-    // above max_param_samples (the parametrization would be skipped anyway); `skipped` then says so.
+    // above max_param_samples (the parametrization would be skipped anyway).
     bool voxel_only = false;
     bool voxel_may_skip_render = false;
-    mutable bool skipped = false;
-    mutable double skipped_quad_size = 0.0, skipped_expected_samples = 0.0;
-    mutable int skipped_resolution = 0;
+};
+// What obtain_range_images decided when it did not render (RenderSkipped::skipped false: it rendered).
+struct RenderSkipped {
+    bool skipped = false;
+    double quad_size = 0.0, expected_samples = 0.0;  // from the probe
+    int resolution = 0;
 };
 // Auto skips the rendering when the estimate (within 2-3 % of the rendered count on the shared models) is
 // above this multiple of the budget.
 constexpr double kSkipRenderMargin = 1.25;
 
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
-                                  const QuadTarget* auto_resolution = nullptr, size_t* mesh_components = nullptr) {
+                                  const QuadTarget* auto_resolution = nullptr, size_t* mesh_components = nullptr,
+                                  RenderSkipped* skipped = nullptr) {
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
@@ -318,11 +322,8 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
                         ao.resolution, h, area, area / (h * h), m.pixels_per_quad, m.expected_samples);
         const bool over_budget = auto_resolution->max_param_samples > 0 &&
                                  m.expected_samples > kSkipRenderMargin * double(auto_resolution->max_param_samples);
-        if (auto_resolution->voxel_may_skip_render && scene.source->has_distance() && (auto_resolution->voxel_only || over_budget)) {
-            auto_resolution->skipped = true;
-            auto_resolution->skipped_quad_size = h;
-            auto_resolution->skipped_expected_samples = m.expected_samples;
-            auto_resolution->skipped_resolution = ao.resolution;
+        if (skipped && auto_resolution->voxel_may_skip_render && scene.source->has_distance() && (auto_resolution->voxel_only || over_budget)) {
+            *skipped = {true, h, m.expected_samples, ao.resolution};
             if (!a.quiet) std::printf("views not rendered: voxel quads need only the source's distance\n");
             if (source_out) *source_out = std::move(scene.source);
             return RangeImageSet{};
@@ -614,7 +615,8 @@ int run_mesh(const MeshArgs& a) {
     target.voxel_only = method == MeshMethod::Voxel;
     target.voxel_may_skip_render = method != MeshMethod::Parametrization && !a.in.open && a.atlas.field_file.empty();
     size_t mesh_components = 0;
-    const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components);
+    RenderSkipped render;
+    const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components, &render);
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.progress = stage_progress(a.in.quiet);
@@ -628,13 +630,13 @@ int run_mesh(const MeshArgs& a) {
     }
     if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
     o.voxel.keep_features = a.voxel_features;
-    if (target.skipped) o.param.quad_size = target.skipped_quad_size;  // the voxel size needs it: no images to measure
-    QuadMeshResult r = mesh_quads(set, source.get(), o, target.skipped ? MeshMethod::Voxel : method);
-    if (target.skipped && method == MeshMethod::Auto)
-        r.fallback_reason = "the range images would have about " + std::to_string(long(target.skipped_expected_samples)) + " samples at " +
-                            std::to_string(target.skipped_resolution) + " px, above the " + std::to_string(a.max_param_samples) +
-                            " the parametrization takes in reasonable time (--max-param-samples; fewer quads or a lower "
-                            "--resolution reduce it); not rendered";
+    if (render.skipped) o.param.quad_size = render.quad_size;  // the voxel size needs it: no images to measure
+    QuadMeshResult r = mesh_quads(set, source.get(), o, render.skipped ? MeshMethod::Voxel : method);
+    if (render.skipped && method == MeshMethod::Auto)
+        r.fallback_reason = over_sample_budget("would have about " + std::to_string(long(render.expected_samples)) + " samples at " +
+                                                   std::to_string(render.resolution) + " px",
+                                               a.max_param_samples) +
+                            "; not rendered";
     const MeshReport& rep = r.report;
     if (!a.in.quiet) {
         if (r.param) {

@@ -22,6 +22,11 @@ double timed(F&& f) {
 
 }  // namespace
 
+std::string over_sample_budget(const std::string& samples_text, size_t budget) {
+    return "the range images " + samples_text + ", above the " + std::to_string(budget) +
+           " the parametrization takes in reasonable time (--max-param-samples; fewer quads or a lower --resolution reduce it)";
+}
+
 ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const PipelineOptions& options) {
     auto stage = [&](const char* name) {
         if (options.progress) options.progress(name);
@@ -32,9 +37,7 @@ ParametrizedAtlas parametrize_range_images(const RangeImageSet& set, const Pipel
                          ": no pixel holds a hit (every depth is NaN, infinite or the invalid value), so there is "
                          "no surface to mesh");
     if (options.max_param_samples > 0 && set.sample_count() > options.max_param_samples)
-        throw SolverError("the range images have " + std::to_string(set.sample_count()) + " samples, above the " +
-                          std::to_string(options.max_param_samples) +
-                          " the parametrization takes in reasonable time (--max-param-samples; fewer quads or a lower --resolution reduce it)");
+        throw SolverError(over_sample_budget("have " + std::to_string(set.sample_count()) + " samples", options.max_param_samples));
     // Noisy scans (views without normals) smoothed first: see scan_smoothing.h.
     std::optional<RangeImageSet> smoothed;
     if (options.smooth_scans && std::any_of(set.views.begin(), set.views.end(), [](const RangeView& v) { return !v.has_normals(); }))

@@ -294,39 +294,34 @@ SubvoxelTopologyStats keep_subvoxel_handles(const Grid& g, const std::vector<uin
                     switched.push_back(v);
                 }
             if (switched.empty()) continue;
-            bool keep = chi_change < 0;
-            if (keep) {
-                // The ends' detours around the chain (switched back for them). Through this side's voxels: more
-                // than length + kSideSlack steps, or the chain only spans a dent of the staircase. Through what
-                // the octant samples show of this side (its voxels and the thin ones, those beside the chain
-                // excluded: a part split over parallel rows of voxels gives parallel chains): more than
-                // length + kSampleSlack steps, or the loop spans a sheet of thin voxels (a groove's lip) that
-                // the samples see as whole.
-                const auto mark_beside = [&](uint8_t value) {  // the chain's voxels and their 26 neighbours
-                    for (size_t v : switched) {
-                        int c[3];
-                        g.coords(v, c);
-                        for (int dz = -1; dz <= 1; ++dz)
-                            for (int dy = -1; dy <= 1; ++dy)
-                                for (int dx = -1; dx <= 1; ++dx) excluded[g.voxel(c[0] + dx, c[1] + dy, c[2] + dz)] = value;
-                    }
-                };
-                for (size_t v : switched) inside[v] = side ? 0 : 1;
-                mark_beside(1);
-                const auto touch = [&](size_t v, size_t w, int axis, int s) { return octants_touch(side_octants(v), side_octants(w), axis, s); };
-                const auto any_step = [](size_t, size_t, int, int) { return true; };
-                const size_t from_end = origin[chain.a], to_end = origin[chain.b];
-                keep = !reachable_within(g, from_end, to_end, int(chain.length) + kSideSlack,
-                                         [&](size_t w) { return inside[w] == side; }, any_step, seen_at, stamp++) &&
-                       !reachable_within(g, from_end, to_end, int(chain.length) + kSampleSlack,
-                                         [&](size_t w) { return inside[w] == side || (!excluded[w] && thin(w)); }, touch, seen_at, stamp++);
-                mark_beside(0);
-                for (size_t v : switched) inside[v] = side;
-            }
-            if (!keep) {
-                for (size_t v : switched) inside[v] = side ? 0 : 1;
-                continue;
-            }
+            for (size_t v : switched) inside[v] = side ? 0 : 1;  // back: the detours step around the chain
+            if (chi_change >= 0) continue;
+            // The ends' detours around the chain. Through this side's voxels: more than length + kSideSlack
+            // steps, or the chain only spans a dent of the staircase. Through what the octant samples show of
+            // this side (its voxels and the thin ones, those beside the chain excluded: a part split over
+            // parallel rows of voxels gives parallel chains): more than length + kSampleSlack steps, or the
+            // loop spans a sheet of thin voxels (a groove's lip) that the samples see as whole.
+            const auto mark_beside = [&](uint8_t value) {  // the chain's voxels and their 26 neighbours
+                for (size_t v : switched) {
+                    int c[3];
+                    g.coords(v, c);
+                    for (int dz = -1; dz <= 1; ++dz)
+                        for (int dy = -1; dy <= 1; ++dy)
+                            for (int dx = -1; dx <= 1; ++dx) excluded[g.voxel(c[0] + dx, c[1] + dy, c[2] + dz)] = value;
+                }
+            };
+            mark_beside(1);
+            const auto touch = [&](size_t v, size_t w, int axis, int s) { return octants_touch(side_octants(v), side_octants(w), axis, s); };
+            const auto any_step = [](size_t, size_t, int, int) { return true; };
+            const size_t from_end = origin[chain.a], to_end = origin[chain.b];
+            const bool keep = !reachable_within(g, from_end, to_end, int(chain.length) + kSideSlack,
+                                                [&](size_t w) { return inside[w] == side; }, any_step, seen_at, stamp++) &&
+                              !reachable_within(g, from_end, to_end, int(chain.length) + kSampleSlack,
+                                                [&](size_t w) { return inside[w] == side || (!excluded[w] && thin(w)); }, touch,
+                                                seen_at, stamp++);
+            mark_beside(0);
+            if (!keep) continue;
+            for (size_t v : switched) inside[v] = side;
             for (size_t v : switched) distance[v] = float((side ? -0.1 : 0.1) * g.h);
             (side ? st.handles : st.tunnels) += 1;
             (side ? st.handle_voxels : st.tunnel_voxels) += switched.size();

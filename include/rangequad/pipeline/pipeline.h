@@ -53,6 +53,11 @@ struct PipelineOptions {
     std::function<void(const std::string&, size_t, size_t)> step_progress;
 };
 
+// Why the parametrization is not attempted (more range-image samples than `budget`,
+// PipelineOptions::max_param_samples), with what to do about it; `samples_text` says how many ("have 640000
+// samples"): "the range images <samples_text>, above the <budget> the parametrization takes ...".
+std::string over_sample_budget(const std::string& samples_text, size_t budget);
+
 struct StageSeconds {
     double atlas = 0.0, field = 0.0, param = 0.0, quads = 0.0;
 };
