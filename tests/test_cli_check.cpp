@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -108,4 +109,34 @@ TEST_F(CliCheck, UnreadableInputExitsTwoAndWritesNothing) {
     EXPECT_EQ(run("check " + path("cube.obj") + " --json " + path("no/such/folder.json")).code, 2);
     EXPECT_FALSE(std::filesystem::exists(path("r.json")));
     EXPECT_EQ(run("check").code, 2);  // the mesh argument is required
+}
+
+// A cube against a cube 10 % larger about the same centre: the larger one's corners are sqrt(3) x 5 % of the
+// side from the smaller one, and every point of the smaller one is at least 5 % of the side inside the
+// larger; the reference's diagonal is sqrt(3) sides.
+TEST_F(CliCheck, ReferenceDistanceIsTwoSidedAndJudgedByTheReferencesDiagonal) {
+    write_poly_mesh(cube_grid(4, 1.1, Vec3::Constant(-0.05)), path("large.obj"));
+    write_poly_mesh(cube_grid(4), path("unit.ply"));
+    const CheckRun r = run("check " + path("large.obj") + " --reference " + path("unit.ply") + " --json " + path("d.json"));
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("mesh to reference: max 5.000 %"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("reference to mesh: max 2.887 %"), std::string::npos) << r.out;
+    const nlohmann::json j = nlohmann::json::parse(slurp(path("d.json")));
+    const nlohmann::json& d = j["reference_distance"];
+    EXPECT_NEAR(d["diagonal"].get<double>(), std::sqrt(3.0), 1e-12);
+    EXPECT_NEAR(d["mesh_to_reference"]["max"].get<double>(), 0.05 * std::sqrt(3.0), 1e-9);
+    EXPECT_NEAR(d["reference_to_mesh"]["max"].get<double>(), 0.05, 1e-9);
+    EXPECT_NEAR(d["two_sided_max_percent"].get<double>(), 5.0, 1e-6);
+    EXPECT_FALSE(d.contains("passed"));  // no bound asked
+
+    const CheckRun strict = run("check " + path("large.obj") + " --reference " + path("unit.ply") + " --max-distance 4");
+    EXPECT_EQ(strict.code, 1) << strict.out;
+    EXPECT_NE(strict.out.find("two-sided max 5.000 % EXCEEDS the allowed 4.000 %"), std::string::npos) << strict.out;
+    EXPECT_EQ(run("check " + path("large.obj") + " --reference " + path("unit.ply") + " --max-distance 6").code, 0);
+    EXPECT_EQ(run("check " + path("unit.ply") + " --reference " + path("unit.ply") + " --max-distance 1e-9").code, 0);
+
+    const CheckRun missing = run("check " + path("large.obj") + " --reference " + path("none.ply"));
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_NE(missing.err.find("none.ply: no such file"), std::string::npos) << missing.err;
+    EXPECT_EQ(run("check " + path("large.obj") + " --max-distance 1").code, 2);  // needs --reference
 }

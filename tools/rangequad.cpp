@@ -29,6 +29,7 @@
 #include "rangequad/io/mesh_preview.h"
 #include "rangequad/io/preview.h"
 #include "rangequad/io/range_image_io.h"
+#include "rangequad/pipeline/mesh_distance.h"
 #include "rangequad/quad/bem_check.h"
 #include "rangequad/quad/check_report.h"
 #include "rangequad/quad/mesh_check.h"
@@ -833,6 +834,8 @@ struct CheckArgs {
     bool any_polygons = false;
     bool skip_self_intersections = false;
     size_t max_bem_faces = BemCheckOptions{}.max_capacitance_faces;
+    std::string reference;
+    double max_distance_percent = -1.0;  // < 0: report the distance only
     bool quiet = false;
 };
 
@@ -848,8 +851,57 @@ CLI::App* add_check_command(CLI::App& app, CheckArgs& a) {
     cmd->add_option("--max-bem-faces", a.max_bem_faces,
                     "Largest face count for the capacitance's dense solve (default 5000)")
         ->check(CLI::Range(size_t(1), size_t(50000)));
+    auto* ref = cmd->add_option("--reference", a.reference,
+                                "Also measure the two-sided distance to this mesh (the true surface: .obj .ply .off .stl .msh), "
+                                "sampled at vertices, edge midpoints and face centres of each mesh");
+    cmd->add_option("--max-distance", a.max_distance_percent,
+                    "With --reference: fail (exit 1) when the two-sided distance exceeds this, in percent of the "
+                    "reference's bounding-box diagonal")
+        ->check(kPositive)
+        ->needs(ref);
     cmd->add_flag("-q,--quiet", a.quiet, "Print nothing but errors; the exit code says valid (0) or not (1)");
     return cmd;
+}
+
+std::string reference_distance_text(const ReferenceDistance& d, double max_percent) {
+    const auto pct = [&](double x) { return 100.0 * x / d.diagonal; };
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "distance to the reference (%% of its diagonal %.4g):\n"
+                  "  mesh to reference: max %.3f %%, p95 %.3f %%, mean %.3f %% (worst at %.4g %.4g %.4g)\n"
+                  "  reference to mesh: max %.3f %%, p95 %.3f %%, mean %.3f %% (worst at %.4g %.4g %.4g)\n",
+                  d.diagonal, pct(d.mesh_to_reference.max), pct(d.mesh_to_reference.p95), pct(d.mesh_to_reference.mean),
+                  d.mesh_to_reference.worst.x(), d.mesh_to_reference.worst.y(), d.mesh_to_reference.worst.z(),
+                  pct(d.reference_to_mesh.max), pct(d.reference_to_mesh.p95), pct(d.reference_to_mesh.mean),
+                  d.reference_to_mesh.worst.x(), d.reference_to_mesh.worst.y(), d.reference_to_mesh.worst.z());
+    std::string out = buf;
+    if (max_percent >= 0.0) {
+        const bool ok = pct(d.two_sided_max()) <= max_percent;
+        std::snprintf(buf, sizeof buf, "  two-sided max %.3f %% %s the allowed %.3f %%\n", pct(d.two_sided_max()),
+                      ok ? "within" : "EXCEEDS", max_percent);
+        out += buf;
+    }
+    return out;
+}
+
+nlohmann::json reference_distance_json(const ReferenceDistance& d, double max_percent) {
+    const auto side = [&](const SurfaceDistance& s) {
+        return nlohmann::json{{"points", s.points},
+                              {"max", s.max},
+                              {"p95", s.p95},
+                              {"mean", s.mean},
+                              {"max_percent", 100.0 * s.max / d.diagonal},
+                              {"worst", {s.worst.x(), s.worst.y(), s.worst.z()}}};
+    };
+    nlohmann::json j = {{"diagonal", d.diagonal},
+                        {"mesh_to_reference", side(d.mesh_to_reference)},
+                        {"reference_to_mesh", side(d.reference_to_mesh)},
+                        {"two_sided_max_percent", 100.0 * d.two_sided_max() / d.diagonal}};
+    if (max_percent >= 0.0) {
+        j["max_distance_percent"] = max_percent;
+        j["passed"] = 100.0 * d.two_sided_max() / d.diagonal <= max_percent;
+    }
+    return j;
 }
 
 int run_check(const CheckArgs& a) {
@@ -867,13 +919,25 @@ int run_check(const CheckArgs& a) {
         bem = check_bem(mesh, report, bo);
     }
     const BemReport* bem_report = bem ? &*bem : nullptr;
-    if (!a.quiet) std::fputs(check_report_text(a.input, report, bem_report).c_str(), stdout);
+    std::optional<ReferenceDistance> distance;
+    if (!a.reference.empty()) distance = measure_reference_distance(mesh, a.reference);
+    const bool distance_passed = !distance || a.max_distance_percent < 0.0 ||
+                                 distance->two_sided_max() <= 0.01 * a.max_distance_percent * distance->diagonal;
+    if (!a.quiet) {
+        std::fputs(check_report_text(a.input, report, bem_report).c_str(), stdout);
+        if (distance) std::fputs(reference_distance_text(*distance, a.max_distance_percent).c_str(), stdout);
+    }
     if (!a.json.empty()) {
-        const std::string text = check_report_json(a.input, report, bem_report);
+        std::string text = check_report_json(a.input, report, bem_report);
+        if (distance) {
+            nlohmann::json j = nlohmann::json::parse(text);
+            j["reference_distance"] = reference_distance_json(*distance, a.max_distance_percent);
+            text = j.dump(2) + "\n";
+        }
         write_text_file(a.json, text);
         if (!a.quiet) std::printf("wrote %s\n", a.json.c_str());
     }
-    return check_passed(report, bem_report) ? 0 : 1;
+    return check_passed(report, bem_report) && distance_passed ? 0 : 1;
 }
 
 // `rangequad regress [SCENES...] [--fast] [--update] [--out DIR]`: every scene through the pipeline,
@@ -956,7 +1020,7 @@ int run_regress(const RegressArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{"rangequad: scenes and range scans into range image sets (and, in later versions, quad meshes)"};
+    CLI::App app{"rangequad: implicit surfaces, CSG, level sets, meshes and range scans into watertight pure-quad meshes for boundary elements, through a global parametrization of range images"};
     app.require_subcommand(1);
     app.set_version_flag("--version", "rangequad 0.1.0");
     int threads = 0;

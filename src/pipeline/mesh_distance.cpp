@@ -1,5 +1,6 @@
 #include "rangequad/pipeline/mesh_distance.h"
 
+#include <algorithm>
 #include <vector>
 
 #include <tbb/parallel_for.h>
@@ -7,6 +8,7 @@
 #include "rangequad/core/error.h"
 #include "rangequad/core/poly_mesh_topology.h"
 #include "rangequad/core/poly_mesh_triangulation.h"
+#include "rangequad/io/poly_mesh_io.h"
 #include "rangequad/scene/mesh_source.h"
 
 namespace rangequad {
@@ -43,6 +45,11 @@ SurfaceDistance mesh_to_surface_distance(const PolyMesh& mesh, const SceneSource
         if (d[i] > out.max) out.max = d[i], out.worst = points[i];
     }
     out.mean = d.empty() ? 0.0 : sum / double(d.size());
+    if (!d.empty()) {
+        const size_t k = std::min(d.size() - 1, size_t(0.95 * double(d.size())));
+        std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(k), d.end());
+        out.p95 = d[k];
+    }
     return out;
 }
 
@@ -62,6 +69,19 @@ std::unique_ptr<SceneSource> make_faces_source(const PolyMesh& mesh) {
 
 SurfaceDistance mesh_to_mesh_distance(const PolyMesh& from, const PolyMesh& to) {
     return mesh_to_surface_distance(from, *make_faces_source(to));
+}
+
+ReferenceDistance measure_reference_distance(const PolyMesh& mesh, const std::string& reference_file) {
+    const PolyMesh reference = read_poly_mesh(reference_file);
+    if (reference.face_count() == 0 || reference.positions.empty())
+        throw InputError(reference_file + ": the reference has no faces to measure the distance to");
+    ReferenceDistance out;
+    Box3 box;
+    for (const Vec3& p : reference.positions) box.extend(p);
+    out.diagonal = box.diagonal().norm();
+    out.mesh_to_reference = mesh_to_mesh_distance(mesh, reference);
+    out.reference_to_mesh = mesh_to_mesh_distance(reference, mesh);
+    return out;
 }
 
 }  // namespace rangequad

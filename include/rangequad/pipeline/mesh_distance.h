@@ -1,7 +1,9 @@
 #pragma once
 // How far a mesh lies from the true surface: the regression runner's distance figure.
+#include <algorithm>
 #include <cstddef>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "rangequad/core/geometry.h"
@@ -13,6 +15,7 @@ namespace rangequad {
 struct SurfaceDistance {
     size_t points = 0;   // points measured
     double max = 0.0, mean = 0.0;
+    double p95 = 0.0;    // 95th percentile of the points' distances: the max without its few worst points
     Vec3 worst = Vec3::Zero();  // the point of the mesh farthest from the surface
 };
 
@@ -37,5 +40,15 @@ std::unique_ptr<SceneSource> make_faces_source(const PolyMesh& mesh);
 // Hausdorff) distance: one way misses a part of `to` that `from` lacks. Throws InputError if `to` has no faces
 // or is malformed (make_faces_source).
 SurfaceDistance mesh_to_mesh_distance(const PolyMesh& from, const PolyMesh& to);
+
+// A mesh against a reference of the true surface, both ways (`check --reference`).
+struct ReferenceDistance {
+    double diagonal = 0.0;              // of the reference's bounding box: the scale distances are judged by
+    SurfaceDistance mesh_to_reference;  // how far the mesh strays from the surface
+    SurfaceDistance reference_to_mesh;  // what of the surface the mesh misses (lost thin parts, rounded edges)
+    double two_sided_max() const { return std::max(mesh_to_reference.max, reference_to_mesh.max); }
+};
+// Throws InputError (naming the file) if the reference cannot be read or has no faces.
+ReferenceDistance measure_reference_distance(const PolyMesh& mesh, const std::string& reference_file);
 
 }  // namespace rangequad

@@ -105,8 +105,8 @@ struct VoxelQuadStats {
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t diagonal_collapses = 0, edge_rotations = 0;  // connectivity fixes kept
     bool connectivity_fix_undone = false;  // the fixes left faces crossing: the staircase connectivity kept
-    size_t unsnapped_vertices = 0;
-    size_t feature_vertices = 0;  // on a sharp edge or corner after the last round  // put back off the surface because faces crossed there
+    size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
+    size_t feature_vertices = 0;    // on a sharp edge or corner after the last round
     bool inside_from_distance = false;  // else from the range images' hit parity
     double seconds = 0.0;
 };
