@@ -361,8 +361,7 @@ TEST(VdbSource, Fandisk) {
 
 TEST(VdbSource, SkullTakesIsoAndInsideFromMetadata) {
     const auto source = load_vdb_source(kSkull);
-    EXPECT_FALSE(source->has_distance());
-    EXPECT_THROW(source->signed_distance(Vec3::Zero()), Error);
+    EXPECT_TRUE(source->has_distance());  // a lower bound: see ScalarGridDistanceIsALowerBound
     EXPECT_EQ(source->description(), "vdb " + kSkull +
                                          ": grid 'ct_density' (scalar, iso 2.9 from metadata 'isovalue', inside "
                                          "above, voxel 3.94305 x 3.94305 x 3.65079)");
@@ -421,6 +420,47 @@ TEST(VdbSource, SkullTakesIsoAndInsideFromMetadata) {
     VdbSourceOptions too_high;
     too_high.iso = 9.0;
     EXPECT_THROW(load_vdb_source(kSkull, too_high), InputError);
+}
+
+// A scalar grid's value (minus the iso value, negated inside) over the steepest gradient its interpolant can
+// have is a distance bound: 1-Lipschitz in world units (the CT's voxels are not cubes), zero on the surface
+// the rays find, negative between a ray's entering and leaving hits, and never more than the distance to the
+// point closest_point finds on the surface; closest_point lands on that surface.
+TEST(VdbSource, ScalarGridDistanceIsALowerBound) {
+    const auto source = load_vdb_source(kSkull);
+    ASSERT_TRUE(source->has_distance());
+    const Vec3 voxel(3.94305, 3.94305, 3.65079);
+    std::vector<RayHit> hits;
+    std::vector<Vec3> near;
+    size_t inside_checked = 0;
+    for (int i = 0; i < 30; ++i)
+        for (int j = 0; j < 30; ++j) {
+            const Ray ray{Vec3(40 + 5.1 * i, 30 + 6.9 * j, -50), Vec3(0.05, 0.02, 1).normalized()};
+            source->intersect_all(ray, 0, 1000, hits);
+            for (size_t k = 0; k < hits.size(); ++k) {
+                const Vec3 p = ray.at(hits[k].t);
+                EXPECT_LT(std::abs(source->signed_distance(p)), 1e-6 * voxel.norm());
+                near.push_back(p + 0.7 * voxel.cwiseProduct(Vec3(std::sin(double(k + i)), std::cos(double(j)), 0.5)));
+                if (k % 2 == 0 && k + 1 < hits.size()) {
+                    EXPECT_LT(source->signed_distance(ray.at(0.5 * (hits[k].t + hits[k + 1].t))), 0.0);
+                    ++inside_checked;
+                }
+            }
+        }
+    ASSERT_GT(near.size(), 500u);
+    EXPECT_GT(inside_checked, 250u);
+    size_t useful = 0;
+    for (size_t n = 0; n < near.size(); ++n) {
+        const Vec3& a = near[n];
+        const Vec3& b = near[(n * 7919 + 13) % near.size()];
+        EXPECT_LE(std::abs(source->signed_distance(a) - source->signed_distance(b)), (a - b).norm() * (1 + 1e-9));
+        const Vec3 q = source->closest_point(a);
+        EXPECT_LT(std::abs(source->signed_distance(q)), 1e-4 * voxel.norm());
+        const double d = std::abs(source->signed_distance(a));
+        EXPECT_LE(d, (a - q).norm() * (1 + 1e-9) + 1e-9);
+        useful += d > 0.05 * (a - q).norm();  // not uselessly small
+    }
+    EXPECT_GT(useful, near.size() / 2);
 }
 
 TEST(VdbSource, FileErrors) {

@@ -30,14 +30,16 @@ std::vector<int> genera(const MeshReport& r) {
 }  // namespace
 
 TEST(VoxelQuads, SphereTorusAndHollowSphereAreValidWithTheirGenus) {
+    // The solids' Euler characteristics: a ball 1, a solid torus 0, a spherical shell 2.
     struct Case {
         SdfNodePtr solid;
         double voxel;
         std::vector<int> genus;
+        long euler;
     };
-    const Case cases[] = {{make_sphere(1.0), 0.15, {0}},
-                          {make_torus(1.0, 0.35), 0.1, {1}},
-                          {make_difference({make_sphere(1.0), make_sphere(0.6)}), 0.12, {0, 0}}};
+    const Case cases[] = {{make_sphere(1.0), 0.15, {0}, 1},
+                          {make_torus(1.0, 0.35), 0.1, {1}, 0},
+                          {make_difference({make_sphere(1.0), make_sphere(0.6)}), 0.12, {0, 0}, 2}};
     for (const Case& c : cases) {
         CsgSource src(c.solid, "solid");
         VoxelQuadOptions o;
@@ -48,6 +50,11 @@ TEST(VoxelQuads, SphereTorusAndHollowSphereAreValidWithTheirGenus) {
         EXPECT_TRUE(r.validity.valid) << validity_summary(r);
         EXPECT_EQ(genera(r), c.genus);
         EXPECT_TRUE(st.inside_from_distance);
+        EXPECT_TRUE(st.topology_checked && st.topology_matched);
+        EXPECT_EQ(st.topology_refinements, 0u);
+        EXPECT_EQ(st.solid_euler_characteristic, c.euler);
+        EXPECT_EQ(st.fine_solid_euler_characteristic, c.euler);
+        EXPECT_EQ(st.voxel_size, c.voxel);
         double worst = 0.0;
         for (const Vec3& p : m.positions) worst = std::max(worst, std::abs(src.signed_distance(p)));
         EXPECT_LT(worst, 1e-6 + 1e-3 * c.voxel);  // exact distances: the closest point is on the surface
@@ -185,6 +192,7 @@ TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
                                             make_transform(make_sphere(0.5), translation(Vec3(1, 0, 0))),
                                             make_capsule(Vec3(-1, 0, 0), Vec3(1, 0, 0), 0.045)});
     VoxelQuadOptions cut;
+    cut.max_topology_refinement = 1.0;  // which would find the two parts at a finer grid
     cut.join_thin_parts = false;
     cut.keep_thin_handles = false;  // which would join them too (a chain between two parts lowers the Euler characteristic)
     EXPECT_EQ(mesh_of(dumbbell, cut, st).components.size(), 2u);  // the rod is lost between the centres
@@ -202,6 +210,7 @@ TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
     // A ball with a cavity holding one voxel centre (at 0.05, 0.05, 0.05): a bubble, filled.
     const SdfNodePtr bubble = make_difference({make_sphere(1.0), make_transform(make_sphere(0.07), translation(Vec3(0.05, 0.05, 0.05)))});
     VoxelQuadOptions keep;
+    keep.max_topology_refinement = 1.0;
     keep.min_part_voxels = 0;
     EXPECT_EQ(mesh_of(bubble, keep, st).components.size(), 2u);
     const MeshReport filled = mesh_of(bubble, VoxelQuadOptions{}, st);
@@ -222,6 +231,7 @@ TEST(VoxelQuads, BarsAndHolesThinnerThanAVoxelKeepTheirLoops) {
         VoxelQuadOptions o;
         o.voxel_size = 0.1;
         o.keep_thin_handles = keep;
+        o.max_topology_refinement = 1.0;  // this step alone
         return check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
     };
     std::vector<SdfNodePtr> ladder_parts = {make_transform(make_box(Vec3(2.0, 0.3, 0.3)), translation(Vec3(0, 0.6, 0))),
@@ -372,4 +382,46 @@ TEST(VoxelQuads, FeatureSnappingBringsTurnedBoxEdgesCloser) {
     // Snapped vertices are where the tangent planes meet, which the finite-difference normals at the samples
     // find to within the snap's acceptance (1/50 voxel from the surface); the others are on the surface.
     for (const Vec3& p : m.positions) EXPECT_LT(std::abs(src.signed_distance(p)), 0.02 * o.voxel_size);
+}
+
+// Two balls of radius 1.185 whose gap, x in (1.185, 1.245), holds no voxel centre at h = 0.1 (the grid starts
+// at -1.385, two voxels below the bounds, so centres sit at x = 1.165 and 1.265, inside one ball each): the
+// voxel solid fuses them. Its octant samples at x = 1.19 and 1.24 fall in the gap, so the solid at twice the
+// resolution has two parts, Euler characteristic 2 against 1: smaller voxels are tried until two sizes in a
+// row agree with their finer sampling, and the largest that has the two parts is used.
+TEST(VoxelQuads, FusedPartsAreSeparatedByRefiningTheVoxelsUntilTheTopologyAgrees) {
+    const double r = 1.185;
+    CsgSource src(make_union({make_sphere(r), make_transform(make_sphere(r), translation(Vec3(2 * r + 0.06, 0, 0)))}), "two balls");
+    ASSERT_NEAR(src.bounds().min().x(), -r, 1e-4);  // the alignment above has 5e-3 to spare
+    VoxelQuadOptions o;
+    o.voxel_size = 0.1;
+    o.max_topology_refinement = 1.0;
+    VoxelQuadStats st;
+    const MeshReport fused = check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
+    EXPECT_EQ(genera(fused), std::vector<int>{0});  // one part
+    EXPECT_FALSE(st.topology_checked);
+
+    o.max_topology_refinement = VoxelQuadOptions{}.max_topology_refinement;
+    const PolyMesh mesh = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
+    const MeshReport apart = check_mesh(mesh);
+    EXPECT_TRUE(apart.validity.valid) << validity_summary(apart);
+    EXPECT_EQ(genera(apart), (std::vector<int>{0, 0}));
+    EXPECT_TRUE(st.topology_checked && st.topology_matched);
+    EXPECT_GE(st.topology_refinements, 2u);  // a size that agrees, and one more to confirm it
+    EXPECT_EQ(st.solid_euler_characteristic, 2);
+    EXPECT_LT(st.voxel_size, 0.1);
+    EXPECT_EQ(st.requested_voxel_size, 0.1);
+    double worst = 0.0;
+    for (const Vec3& p : mesh.positions) worst = std::max(worst, std::abs(src.signed_distance(p)));
+    EXPECT_LT(worst, 1e-3 * o.voxel_size);
+
+    // With no room to refine, the requested size stays and the stats say the topology was not matched.
+    o.max_topology_refinement = 1.2;
+    const MeshReport kept = check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
+    EXPECT_EQ(genera(kept), std::vector<int>{0});
+    EXPECT_TRUE(st.topology_checked);
+    EXPECT_FALSE(st.topology_matched);
+    EXPECT_EQ(st.voxel_size, 0.1);
+    EXPECT_EQ(st.solid_euler_characteristic, 1);
+    EXPECT_EQ(st.fine_solid_euler_characteristic, 2);
 }

@@ -658,6 +658,19 @@ int run_mesh(const MeshArgs& a) {
                         r.voxel.connectivity_fix_undone ? " (undone: faces crossed)" : "");
             if (a.voxel_features) std::printf(", %zu vertices on sharp edges or corners", r.voxel.feature_vertices);
             std::printf("\n");
+            if (r.voxel.topology_matched && r.voxel.voxel_size < r.voxel.requested_voxel_size)
+                std::printf("voxel quads: voxels of %.4g instead of %.4g (%zu smaller sizes probed) so that the solid keeps "
+                            "the topology its sampling at twice the resolution shows (Euler characteristic %ld): features "
+                            "thinner than the requested quads need more of them\n",
+                            r.voxel.voxel_size, r.voxel.requested_voxel_size, r.voxel.topology_refinements,
+                            r.voxel.solid_euler_characteristic);
+            if (r.voxel.topology_checked && !r.voxel.topology_matched)
+                std::fprintf(stderr,
+                             "warning: the voxel solid's Euler characteristic (%ld) is not the %ld its sampling at twice "
+                             "the resolution shows, even with up to %.3g times the quads: features thinner than the quads "
+                             "may have lost or gained loops; ask for more quads (--quads) to keep them\n",
+                             r.voxel.solid_euler_characteristic, r.voxel.fine_solid_euler_characteristic,
+                             VoxelQuadOptions{}.max_topology_refinement);
         }
         std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
@@ -726,7 +739,11 @@ int run_mesh(const MeshArgs& a) {
                           {"thin_voxels", r.voxel.thin_voxels}, {"thin_handles", r.voxel.thin_handles}, {"handle_voxels", r.voxel.handle_voxels}, {"thin_tunnels", r.voxel.thin_tunnels}, {"tunnel_voxels", r.voxel.tunnel_voxels}, {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"filled_bubbles", r.voxel.filled_bubbles}, {"split_vertices", r.voxel.split_vertices},
                           {"inside_from_distance", r.voxel.inside_from_distance}, {"diagonal_collapses", r.voxel.diagonal_collapses},
                           {"edge_rotations", r.voxel.edge_rotations}, {"connectivity_fix_undone", r.voxel.connectivity_fix_undone},
-                          {"feature_vertices", r.voxel.feature_vertices}};
+                          {"feature_vertices", r.voxel.feature_vertices}, {"voxel_size", r.voxel.voxel_size},
+                          {"requested_voxel_size", r.voxel.requested_voxel_size}, {"topology_checked", r.voxel.topology_checked},
+                          {"topology_matched", r.voxel.topology_matched}, {"topology_refinements", r.voxel.topology_refinements},
+                          {"solid_euler_characteristic", r.voxel.solid_euler_characteristic},
+                          {"fine_solid_euler_characteristic", r.voxel.fine_solid_euler_characteristic}};
             j["seconds"]["voxel_quads"] = r.seconds_voxel;
         }
         j["quads"] = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;

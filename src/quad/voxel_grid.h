@@ -55,4 +55,17 @@ struct SubvoxelTopologyStats {
 SubvoxelTopologyStats keep_subvoxel_handles(const Grid& g, const std::vector<uint8_t>& octants, std::vector<uint8_t>& inside,
                                             std::vector<float>& distance);
 
+// Face-connected parts of `value` (1: inside, 0: outside) with fewer than min_voxels voxels switch sides,
+// unless they are the largest part of that value (for the outside: the exterior). Adds to parts and voxels.
+void drop_small_parts(const Grid& g, std::vector<uint8_t>& inside, uint8_t value, size_t min_voxels, size_t& parts,
+                      size_t& voxels);
+
+// Euler characteristic of the union of the inside voxels as closed cubes (points - edges + faces - cubes):
+// for a solid whose boundary is a closed surface, half the surface's (1 - genus per part, +1 per cavity).
+long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& inside);
+
+// The grid at twice the resolution (same origin, half the spacing), and the solid its octant samples show.
+Grid fine_grid(const Grid& g);
+std::vector<uint8_t> fine_solid(const Grid& g, const std::vector<uint8_t>& octants);
+
 }  // namespace rangequad::voxel

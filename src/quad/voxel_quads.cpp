@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -24,6 +25,11 @@ namespace rangequad {
 namespace {
 
 using voxel::Grid;
+
+// Each refinement for the topology shrinks the voxels by this (about 1.3 x the faces).
+constexpr double kTopologyRefinementStep = 0.87;
+// The solid at twice the resolution is not built beyond this many voxels (8 bytes and more per voxel).
+constexpr size_t kMaxFineVoxels = size_t(1) << 26;
 
 // Inside by the parity of the hits in front of a point, voted over the orthographic views.
 class HitParity {
@@ -338,25 +344,24 @@ bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const st
     return clean;
 }
 
-}  // namespace
+// The voxel solid: inside / outside at the voxel centres of a grid of spacing h, with the octant samples where
+// they were taken, after the steps that fix its topology (thin parts, loops, edge contacts, specks, bubbles).
+struct VoxelSolid {
+    Grid g;
+    std::vector<float> distance;   // signed, at the voxel centres (empty without a distance)
+    std::vector<uint8_t> inside;
+    std::vector<uint8_t> octants;  // voxel::octant_masks (empty when not taken)
+};
 
-PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface, const VoxelQuadOptions& options,
-                         VoxelQuadStats* stats_out) {
-    const auto start = std::chrono::steady_clock::now();
-    if (!(options.voxel_size > 0.0) || !std::isfinite(options.voxel_size))
-        throw InputError("voxel_quad_mesh: VoxelQuadOptions::voxel_size must be positive and finite, got " + std::to_string(options.voxel_size));
-    const bool from_distance = surface && surface->has_distance();
-    const HitParity parity(images);
-    if (!from_distance && !parity.usable())
-        throw InputError("voxel quads need an inside test: a source with a distance, or orthographic range images with every hit recorded");
-    VoxelQuadStats st;
-    st.inside_from_distance = from_distance;
-
+VoxelSolid build_voxel_solid(const RangeImageSet& images, const SceneSource* surface, const HitParity& parity, double h,
+                             const VoxelQuadOptions& options, VoxelQuadStats& st) {
+    const bool from_distance = st.inside_from_distance;
+    VoxelSolid solid;
     // The grid: the bounds plus two voxels of outside all round.
     const Box3 bounds = surface ? surface->bounds() : sample_bounds(images);
     if (bounds.isEmpty()) throw InputError("voxel quads: the input has no surface (empty bounds)");
-    Grid g;
-    g.h = options.voxel_size;
+    Grid& g = solid.g;
+    g.h = h;
     st.voxel_size = g.h;
     g.origin = bounds.min() - Vec3::Constant(2.0 * g.h);
     for (int a = 0; a < 3; ++a) {
@@ -370,8 +375,10 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     }
 
     // 1. Inside / outside (and the signed distance, for the crossings) at every voxel centre.
-    std::vector<float> distance(from_distance ? g.voxel_count() : 0);
-    std::vector<uint8_t> inside(g.voxel_count(), 0);
+    solid.distance.assign(from_distance ? g.voxel_count() : 0, 0.0f);
+    solid.inside.assign(g.voxel_count(), 0);
+    std::vector<float>& distance = solid.distance;
+    std::vector<uint8_t>& inside = solid.inside;
     tbb::parallel_for(tbb::blocked_range<int>(0, g.n[2]), [&](const tbb::blocked_range<int>& r) {
         for (int k = r.begin(); k != r.end(); ++k)
             for (int j = 0; j < g.n[1]; ++j)
@@ -392,8 +399,9 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         for (int j = 0; j < g.n[1]; ++j)
             for (int i = 0; i < g.n[0]; ++i)
                 if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1) inside[g.voxel(i, j, k)] = 0;
-    if (from_distance && (options.join_thin_parts || options.keep_thin_handles)) {
-        const std::vector<uint8_t> octants = voxel::octant_masks(g, *surface, inside, distance);
+    if (from_distance && (options.join_thin_parts || options.keep_thin_handles || options.max_topology_refinement > 1.0)) {
+        solid.octants = voxel::octant_masks(g, *surface, inside, distance);
+        const std::vector<uint8_t>& octants = solid.octants;
         if (options.join_thin_parts) st.thin_voxels = voxel::join_thin_parts(g, octants, inside, distance);
         if (options.keep_thin_handles) {
             const voxel::SubvoxelTopologyStats t = voxel::keep_subvoxel_handles(g, octants, inside, distance);
@@ -441,44 +449,114 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     // 1/2 inside the solid) go inside. Neither makes new edge contacts: each part meets the others only in
     // faces (after the filling above) or in single points.
     if (options.min_part_voxels > 1) {
-        auto small_parts = [&](uint8_t value, size_t& parts, size_t& voxels) {
-            std::vector<uint32_t> part(inside.size(), UINT32_MAX);
-            std::vector<size_t> part_size;
-            std::vector<size_t> stack;
-            for (size_t v0 = 0; v0 < inside.size(); ++v0) {
-                if (inside[v0] != value || part[v0] != UINT32_MAX) continue;
-                const uint32_t id = uint32_t(part_size.size());
-                part_size.push_back(0);
-                stack.assign(1, v0);
-                part[v0] = id;
-                while (!stack.empty()) {
-                    const size_t v = stack.back();
-                    stack.pop_back();
-                    ++part_size[id];
-                    const int i = int(v % size_t(g.n[0])), j = int((v / size_t(g.n[0])) % size_t(g.n[1])),
-                              k = int(v / (size_t(g.n[0]) * size_t(g.n[1])));
-                    const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
-                    for (const auto& c : nb) {
-                        if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= g.n[0] || c[1] >= g.n[1] || c[2] >= g.n[2]) continue;
-                        const size_t w = g.voxel(c[0], c[1], c[2]);
-                        if (inside[w] == value && part[w] == UINT32_MAX) part[w] = id, stack.push_back(w);
-                    }
-                }
-            }
-            // The largest part stays (for the outside: the exterior, which holds the grid's outer layers).
-            const size_t largest = part_size.empty() ? 0 : *std::max_element(part_size.begin(), part_size.end());
-            auto small = [&](size_t n) { return n < size_t(options.min_part_voxels) && n < largest; };
-            for (size_t v = 0; v < inside.size(); ++v)
-                if (inside[v] == value && small(part_size[part[v]])) {
-                    inside[v] = value ? 0 : 1;
-                    ++voxels;
-                }
-            for (size_t n : part_size) parts += small(n);
-        };
-        small_parts(1, st.dropped_parts, st.dropped_voxels);
-        small_parts(0, st.filled_bubbles, st.bubble_voxels);
+        voxel::drop_small_parts(g, inside, 1, size_t(options.min_part_voxels), st.dropped_parts, st.dropped_voxels);
+        voxel::drop_small_parts(g, inside, 0, size_t(options.min_part_voxels), st.filled_bubbles, st.bubble_voxels);
     }
     for (uint8_t x : inside) st.inside_voxels += x;
+    return solid;
+}
+
+// The solid at twice the resolution (its octant samples), with its specks and bubbles dropped as the voxel
+// solid's are (the same volume), and its Euler characteristic; nullopt when it would exceed max_voxels.
+std::optional<long> fine_solid_euler(const VoxelSolid& solid, const VoxelQuadOptions& options, size_t max_voxels) {
+    if (solid.octants.empty()) return std::nullopt;
+    const Grid fine = voxel::fine_grid(solid.g);
+    if (fine.voxel_count() > max_voxels) return std::nullopt;
+    std::vector<uint8_t> inside = voxel::fine_solid(solid.g, solid.octants);
+    if (options.min_part_voxels > 1) {
+        size_t parts = 0, voxels = 0;
+        voxel::drop_small_parts(fine, inside, 1, 8 * size_t(options.min_part_voxels), parts, voxels);
+        voxel::drop_small_parts(fine, inside, 0, 8 * size_t(options.min_part_voxels), parts, voxels);
+    }
+    return voxel::solid_euler_characteristic(fine, inside);
+}
+
+}  // namespace
+
+PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface, const VoxelQuadOptions& options,
+                         VoxelQuadStats* stats_out) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!(options.voxel_size > 0.0) || !std::isfinite(options.voxel_size))
+        throw InputError("voxel_quad_mesh: VoxelQuadOptions::voxel_size must be positive and finite, got " + std::to_string(options.voxel_size));
+    const bool from_distance = surface && surface->has_distance();
+    const HitParity parity(images);
+    if (!from_distance && !parity.usable())
+        throw InputError("voxel quads need an inside test: a source with a distance, or orthographic range images with every hit recorded");
+    VoxelQuadStats st;
+    st.inside_from_distance = from_distance;
+
+    double h = options.voxel_size;
+    VoxelQuadStats first = st;
+    VoxelSolid solid = build_voxel_solid(images, surface, parity, h, options, first);
+
+    // Where the voxel solid's Euler characteristic differs from that of its octant samples (the solid at twice
+    // the resolution), features thinner than a voxel were lost, merged or cut in ways the steps above could not
+    // mend, or the finer sampling itself is wrong (it perforates walls thinner than its spacing). So smaller
+    // voxels are tried until two sizes in a row agree with their own finer sampling on one value, up to
+    // max_topology_refinement times the faces (one more size may be probed to confirm); then the largest size
+    // tried whose solid has that value is used (the requested one if it had it). Without such a value the
+    // requested size stays, and the stats say the topology was not matched.
+    st = first;
+    if (options.max_topology_refinement > 1.0 && from_distance) {
+        const Box3 box = surface->bounds();
+        auto fits = [&](double size) {
+            for (int a = 0; a < 3; ++a)
+                if (std::ceil(box.sizes()[a] / size) + 4.0 > double(options.max_voxels_per_axis)) return false;
+            return true;
+        };
+        struct Try {
+            double h;
+            long coarse;
+            std::optional<long> fine;
+            bool agrees() const { return fine && *fine == coarse; }
+        };
+        std::vector<Try> tries = {{h, voxel::solid_euler_characteristic(solid.g, solid.inside), fine_solid_euler(solid, options, kMaxFineVoxels)}};
+        std::optional<long> agreed;
+        if (tries[0].agrees()) agreed = tries[0].coarse;
+        VoxelSolid last;
+        VoxelQuadStats last_stats;
+        for (double next = h; tries[0].fine && !agreed;) {
+            next *= kTopologyRefinementStep;
+            const bool confirming = tries.back().agrees();
+            const double faces = options.voxel_size * options.voxel_size / (next * next);
+            if ((!confirming && faces > options.max_topology_refinement) || !fits(next)) break;
+            last_stats = first;
+            last = build_voxel_solid(images, surface, parity, next, options, last_stats);
+            tries.push_back({next, voxel::solid_euler_characteristic(last.g, last.inside), fine_solid_euler(last, options, kMaxFineVoxels)});
+            const Try& previous = tries[tries.size() - 2];
+            if (tries.back().agrees() && previous.agrees() && previous.coarse == tries.back().coarse) agreed = previous.coarse;
+            if (!tries.back().fine) break;
+        }
+        st.topology_checked = tries[0].fine.has_value();
+        st.topology_refinements = tries.size() - 1;
+        size_t chosen = 0;
+        if (agreed) {
+            while (tries[chosen].coarse != *agreed) ++chosen;
+            if (chosen > 0) {
+                h = tries[chosen].h;
+                if (chosen + 1 == tries.size()) {
+                    solid = std::move(last), first = last_stats;
+                } else {
+                    first = VoxelQuadStats{};
+                    first.inside_from_distance = true;
+                    solid = build_voxel_solid(images, surface, parity, h, options, first);
+                }
+            }
+        }
+        const size_t refinements = st.topology_refinements;
+        const bool checked = st.topology_checked;
+        st = first;
+        st.topology_checked = checked;
+        st.topology_refinements = refinements;
+        st.topology_matched = agreed.has_value();
+        st.solid_euler_characteristic = tries[chosen].coarse;
+        st.fine_solid_euler_characteristic = agreed ? *agreed : tries[0].fine.value_or(tries[0].coarse);
+    }
+    st.voxel_size = h;
+    st.requested_voxel_size = options.voxel_size;
+    Grid& g = solid.g;
+    std::vector<float>& distance = solid.distance;
+    std::vector<uint8_t>& inside = solid.inside;
 
     // 2. Boundary faces, in a fixed order (axis, then voxel order).
     std::vector<Face> faces;

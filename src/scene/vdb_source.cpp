@@ -12,6 +12,7 @@
 #include <mutex>
 #include <sstream>
 
+#include <Eigen/SVD>
 #include <openvdb/openvdb.h>
 #include <openvdb/io/Stream.h>
 #include <openvdb/math/DDA.h>
@@ -195,6 +196,7 @@ public:
     bool has_distance() const override { return distance_scale_ > 0; }
     // g times this is a signed distance in world units (within the narrow band); 0: g is no distance.
     void set_distance_scale(double scale) { distance_scale_ = scale; }
+    double lipschitz_distance_scale() const;
     SourceQueryStats query_stats() const override {
         SourceQueryStats s;
         s.rays = rays_.load(std::memory_order_relaxed);
@@ -540,6 +542,46 @@ void VdbSource::intersect_all(const Ray& ray, double t_min, double t_max, std::v
     if (t1 > t) walk_gap_if_crossed(t1);
 }
 
+// 1 / (the largest world-space gradient the trilinear interpolant of g can have): g times it is never more
+// than the distance to its zero set, since g changes by at most that gradient times the distance travelled.
+// Along each index axis the interpolant's derivative is a blend of the differences between neighbouring
+// values on that axis, so their largest magnitude bounds it; the world gradient is the transpose of
+// world_to_index times the index gradient. Differences are taken at every voxel of every leaf to both
+// neighbours on each axis (the neighbours may be in other leaves, tiles or the background), and at the six
+// face centres of every tile; a tile's inside is constant.
+double VdbSource::lipschitz_distance_scale() const {
+    Accessor acc(grid_->tree());
+    double largest[3] = {0, 0, 0};
+    auto take = [&](int axis, float a, float b) { largest[axis] = std::max(largest[axis], std::abs(double(a) - double(b))); };
+    for (auto leaf = grid_->tree().cbeginLeaf(); leaf; ++leaf)
+        for (auto it = leaf->cbeginValueAll(); it; ++it) {
+            const Coord c = it.getCoord();
+            for (int axis = 0; axis < 3; ++axis) {
+                Coord d(0, 0, 0);
+                d[axis] = 1;
+                take(axis, *it, acc.getValue(c + d));
+                take(axis, *it, acc.getValue(c - d));
+            }
+        }
+    for (auto it = grid_->tree().cbeginValueAll(); it; ++it) {
+        if (it.isVoxelValue()) continue;
+        const openvdb::CoordBBox box = it.getBoundingBox();
+        const Coord mid((box.min().x() + box.max().x()) / 2, (box.min().y() + box.max().y()) / 2,
+                        (box.min().z() + box.max().z()) / 2);
+        for (int axis = 0; axis < 3; ++axis) {
+            Coord lo = mid, hi = mid;
+            lo[axis] = box.min()[axis] - 1;
+            hi[axis] = box.max()[axis] + 1;
+            take(axis, *it, acc.getValue(lo));
+            take(axis, *it, acc.getValue(hi));
+        }
+    }
+    const double index_gradient = Vec3(largest[0], largest[1], largest[2]).norm();
+    const double stretch = Eigen::JacobiSVD<Mat3>(world_to_index_).singularValues()[0];  // largest
+    const double world_gradient = index_gradient * stretch;
+    return world_gradient > 0 && std::isfinite(world_gradient) ? 1.0 / world_gradient : 0.0;
+}
+
 double VdbSource::signed_distance(const Vec3& p) const {
     if (!has_distance()) return SceneSource::signed_distance(p);
     Accessor acc(grid_->tree());
@@ -578,12 +620,20 @@ Vec3 VdbSource::closest_point(const Vec3& p) const {
         }
         f = sample(acc, to_index(q));
     }
-    for (int iter = 0; iter < 12 && distance_scale_ * std::abs(f) > 1e-6 * min_voxel_; ++iter) {
+    // Newton steps along the smoothed gradient, each halved until |f| drops (a full step can overshoot where
+    // the gradient is small, as in a scalar grid's flat regions); stops when no halving helps.
+    for (int iter = 0; iter < 32 && distance_scale_ * std::abs(f) > 1e-6 * min_voxel_; ++iter) {
         const Vec3 grad = gradient_to_world_ * index_gradient(acc, to_index(q));
         const double gg = grad.squaredNorm();
         if (!(gg > 0)) break;
-        q -= f * grad / gg;
-        f = sample(acc, to_index(q));
+        const Vec3 step = f * grad / gg;
+        bool improved = false;
+        for (double t = 1.0; t > 1e-3 && !improved; t *= 0.5) {
+            const Vec3 next = q - t * step;
+            const double fn = sample(acc, to_index(next));
+            if (std::abs(fn) < std::abs(f)) q = next, f = fn, improved = true;
+        }
+        if (!improved) break;
     }
     return q;
 }
@@ -758,7 +808,11 @@ std::unique_ptr<SceneSource> load_vdb_source(const std::string& path, const VdbS
             inside = found ? *found : InsideSide::Above;
         }
     }
-    return std::make_unique<VdbSource>(path, grid, level_set, iso, inside, iso_origin);
+    auto source = std::make_unique<VdbSource>(path, grid, level_set, iso, inside, iso_origin);
+    // A scalar grid's value is no distance, but over its steepest gradient it is a lower bound of one: enough
+    // for inside tests, crossings and Newton projection onto the iso surface (voxel quads, the snap).
+    if (!level_set) source->set_distance_scale(source->lipschitz_distance_scale());
+    return source;
 }
 
 std::unique_ptr<SceneSource> make_scalar_grid_source(const ScalarGridBlocks& in, const std::string& name) {

@@ -87,13 +87,21 @@ struct VoxelQuadOptions {
     // unless they are the largest part, and enclosed outside parts (bubbles) that small are filled; 0 or 1
     // keeps everything.
     int min_part_voxels = 8;
+    // Up to this many times the faces of voxel_size, the grid is refined (voxels 0.87 x smaller each time)
+    // while the voxel solid's Euler characteristic differs from that of the solid its octant samples show at
+    // twice the resolution (specks and bubbles of the same volume dropped from both): features thinner than
+    // the quads (a skull's bones, an arm close to a body) lose or gain loops that more quads keep. If no size
+    // within the bound agrees, voxel_size is kept and VoxelQuadStats::topology_matched says so. 1 or less:
+    // no check. Needs a source with a distance; skipped when the finer solid would exceed 2^26 voxels.
+    double max_topology_refinement = 8.0;
     // Refuse grids with more voxels along an axis than this (InputError), rather than exhaust memory.
     int max_voxels_per_axis = 1024;
 };
 
 struct VoxelQuadStats {
     int grid[3] = {0, 0, 0};
-    double voxel_size = 0.0;
+    double voxel_size = 0.0;            // the one used
+    double requested_voxel_size = 0.0;  // VoxelQuadOptions::voxel_size (smaller than used after refinements)
     size_t inside_voxels = 0;
     size_t faces = 0;
     size_t dropped_parts = 0, dropped_voxels = 0;  // specks below min_part_voxels
@@ -108,6 +116,12 @@ struct VoxelQuadStats {
     size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
     size_t feature_vertices = 0;    // on a sharp edge or corner after the last round
     bool inside_from_distance = false;  // else from the range images' hit parity
+    // The topology check (VoxelQuadOptions::max_topology_refinement): whether it ran, the refinements
+    // tried, whether the solid used agrees with its finer sampling, and the two Euler characteristics (of
+    // the solid used when they agree, else of the first try).
+    bool topology_checked = false, topology_matched = false;
+    size_t topology_refinements = 0;  // smaller sizes probed (the one used may be any of them, or the first)
+    long solid_euler_characteristic = 0, fine_solid_euler_characteristic = 0;
     double seconds = 0.0;
 };
 
