@@ -425,3 +425,38 @@ TEST(VoxelQuads, FusedPartsAreSeparatedByRefiningTheVoxelsUntilTheTopologyAgrees
     EXPECT_EQ(st.solid_euler_characteristic, 1);
     EXPECT_EQ(st.fine_solid_euler_characteristic, 2);
 }
+
+// A fin 0.03 thick (x in [0.01, 0.04]) standing 0.6 high on a block whose top is z = 0, at h = 0.1: the grid
+// starts at -1.2, so voxel centres sit at x = -0.05 and 0.05 on either side of the fin and miss it, while
+// the octant samples of the voxels at x = 0.05 (x = 0.025) are in it. Without grow_thin_tips the fin is
+// gone; with it, the 10 x 6 voxels of its column (y centres -0.45 .. 0.45, z centres 0.05 .. 0.55) grow back
+// from the block and nothing else does, so the mesh reaches the fin's top edge.
+TEST(VoxelQuads, ThinFinsThatMissTheVoxelCentresGrowBackFromTheBody) {
+    CsgSource src(make_union({make_transform(make_box(Vec3(2.0, 2.0, 1.0)), translation(Vec3(0, 0, -0.5))),
+                              make_transform(make_box(Vec3(0.03, 1.0, 0.6)), translation(Vec3(0.025, 0, 0.3)))}),
+                  "block with a fin");
+    ASSERT_NEAR(src.bounds().min().x(), -1.0, 1e-4);
+    ASSERT_NEAR(src.bounds().min().z(), -1.0, 1e-4);
+    auto reach = [&](bool grow, VoxelQuadStats& st) {
+        VoxelQuadOptions o;
+        o.voxel_size = 0.1;
+        o.grow_thin_tips = grow;
+        const PolyMesh mesh = voxel_quad_mesh(RangeImageSet{}, &src, o, &st);
+        const MeshReport r = check_mesh(mesh);
+        EXPECT_TRUE(r.validity.valid) << validity_summary(r);
+        EXPECT_EQ(genera(r), std::vector<int>{0});
+        const auto faces = make_faces_source(mesh);
+        double worst = 0.0;
+        for (double y = -0.4; y <= 0.4; y += 0.1) {
+            const Vec3 top(0.025, y, 0.6);
+            worst = std::max(worst, (faces->closest_point(top) - top).norm());
+        }
+        return worst;
+    };
+    VoxelQuadStats st;
+    EXPECT_GT(reach(false, st), 0.5);  // the fin is lost: its top edge is 0.6 above the block
+    EXPECT_EQ(st.tip_voxels, 0u);
+    EXPECT_LT(reach(true, st), 0.1);
+    EXPECT_EQ(st.tip_voxels, 60u);
+    EXPECT_EQ(st.topology_refinements, 0u);
+}

@@ -736,7 +736,7 @@ int run_mesh(const MeshArgs& a) {
         }
         if (r.method_used == MeshMethod::Voxel) {
             j["voxel"] = {{"grid", {r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2]}}, {"faces", r.voxel.faces},
-                          {"thin_voxels", r.voxel.thin_voxels}, {"thin_handles", r.voxel.thin_handles}, {"handle_voxels", r.voxel.handle_voxels}, {"thin_tunnels", r.voxel.thin_tunnels}, {"tunnel_voxels", r.voxel.tunnel_voxels}, {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"filled_bubbles", r.voxel.filled_bubbles}, {"split_vertices", r.voxel.split_vertices},
+                          {"thin_voxels", r.voxel.thin_voxels}, {"thin_handles", r.voxel.thin_handles}, {"handle_voxels", r.voxel.handle_voxels}, {"thin_tunnels", r.voxel.thin_tunnels}, {"tunnel_voxels", r.voxel.tunnel_voxels}, {"tip_voxels", r.voxel.tip_voxels}, {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"filled_bubbles", r.voxel.filled_bubbles}, {"split_vertices", r.voxel.split_vertices},
                           {"inside_from_distance", r.voxel.inside_from_distance}, {"diagonal_collapses", r.voxel.diagonal_collapses},
                           {"edge_rotations", r.voxel.edge_rotations}, {"connectivity_fix_undone", r.voxel.connectivity_fix_undone},
                           {"feature_vertices", r.voxel.feature_vertices}, {"voxel_size", r.voxel.voxel_size},

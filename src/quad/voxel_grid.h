@@ -55,6 +55,10 @@ struct SubvoxelTopologyStats {
 SubvoxelTopologyStats keep_subvoxel_handles(const Grid& g, const std::vector<uint8_t>& octants, std::vector<uint8_t>& inside,
                                             std::vector<float>& distance);
 
+// Parts thinner than a voxel that end (tips, fins, thin walls), grown back from the body where the octant
+// samples see them, keeping the topology (see voxel_thin_features.cpp). Returns the voxels made inside.
+size_t grow_thin_tips(const Grid& g, const std::vector<uint8_t>& octants, std::vector<uint8_t>& inside, std::vector<float>& distance);
+
 // Face-connected parts of `value` (1: inside, 0: outside) with fewer than min_voxels voxels switch sides,
 // unless they are the largest part of that value (for the outside: the exterior). Adds to parts and voxels.
 void drop_small_parts(const Grid& g, std::vector<uint8_t>& inside, uint8_t value, size_t min_voxels, size_t& parts,

@@ -399,7 +399,7 @@ VoxelSolid build_voxel_solid(const RangeImageSet& images, const SceneSource* sur
         for (int j = 0; j < g.n[1]; ++j)
             for (int i = 0; i < g.n[0]; ++i)
                 if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1) inside[g.voxel(i, j, k)] = 0;
-    if (from_distance && (options.join_thin_parts || options.keep_thin_handles || options.max_topology_refinement > 1.0)) {
+    if (from_distance && (options.join_thin_parts || options.keep_thin_handles || options.grow_thin_tips || options.max_topology_refinement > 1.0)) {
         solid.octants = voxel::octant_masks(g, *surface, inside, distance);
         const std::vector<uint8_t>& octants = solid.octants;
         if (options.join_thin_parts) st.thin_voxels = voxel::join_thin_parts(g, octants, inside, distance);
@@ -408,6 +408,7 @@ VoxelSolid build_voxel_solid(const RangeImageSet& images, const SceneSource* sur
             st.thin_handles = t.handles, st.handle_voxels = t.handle_voxels;
             st.thin_tunnels = t.tunnels, st.tunnel_voxels = t.tunnel_voxels;
         }
+        if (options.grow_thin_tips) st.tip_voxels = voxel::grow_thin_tips(g, octants, inside, distance);
     }
     // Two inside voxels meeting along an edge only (the other two around it outside) would put four faces
     // on that edge. The outside voxel nearer the surface of the two joins the inside, so the solids that
@@ -486,6 +487,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     st.inside_from_distance = from_distance;
 
     double h = options.voxel_size;
+    const VoxelQuadStats pristine = st;  // the stats before any solid is built (the counts add up per build)
     VoxelQuadStats first = st;
     VoxelSolid solid = build_voxel_solid(images, surface, parity, h, options, first);
 
@@ -520,7 +522,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
             const bool confirming = tries.back().agrees();
             const double faces = options.voxel_size * options.voxel_size / (next * next);
             if ((!confirming && faces > options.max_topology_refinement) || !fits(next)) break;
-            last_stats = first;
+            last_stats = pristine;
             last = build_voxel_solid(images, surface, parity, next, options, last_stats);
             tries.push_back({next, voxel::solid_euler_characteristic(last.g, last.inside), fine_solid_euler(last, options, kMaxFineVoxels)});
             const Try& previous = tries[tries.size() - 2];
@@ -537,8 +539,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
                 if (chosen + 1 == tries.size()) {
                     solid = std::move(last), first = last_stats;
                 } else {
-                    first = VoxelQuadStats{};
-                    first.inside_from_distance = true;
+                    first = pristine;
                     solid = build_voxel_solid(images, surface, parity, h, options, first);
                 }
             }

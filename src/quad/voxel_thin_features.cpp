@@ -331,3 +331,129 @@ SubvoxelTopologyStats keep_subvoxel_handles(const Grid& g, const std::vector<uin
 }
 
 }  // namespace rangequad::voxel
+
+namespace rangequad::voxel {
+namespace {
+
+// Whether switching outside voxel v to inside keeps the solid's topology, as a (26, 6) simple point: the
+// inside voxels among its 26 neighbours form one 26-connected set, and the outside voxels among its 18
+// face and edge neighbours that are face neighbours of v lie in one 6-connected set within those 18
+// (Bertrand and Malandain's local characterisation). Then no part, handle or cavity appears or goes.
+bool simple_to_add(const Grid& g, const std::vector<uint8_t>& inside, size_t v) {
+    int c[3];
+    g.coords(v, c);
+    auto at = [&](int dx, int dy, int dz) { return inside[g.voxel(c[0] + dx, c[1] + dy, c[2] + dz)] != 0; };
+    auto index = [](int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); };
+    bool in[27];
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) in[index(dx, dy, dz)] = (dx || dy || dz) && at(dx, dy, dz);
+    auto components = [&](bool value, bool face_steps_only, bool in_n18_only, bool count_face_neighbours_only) {
+        int seen[27] = {0};
+        int count = 0;
+        for (int s = 0; s < 27; ++s) {
+            const int sx = s % 3 - 1, sy = (s / 3) % 3 - 1, sz = s / 9 - 1;
+            const int order = std::abs(sx) + std::abs(sy) + std::abs(sz);
+            if (order == 0 || in[s] != value || seen[s] || (in_n18_only && order == 3)) continue;
+            if (count_face_neighbours_only && order != 1) continue;
+            ++count;
+            int stack[27], top = 0;
+            stack[top++] = s;
+            seen[s] = count;
+            while (top) {
+                const int u = stack[--top];
+                const int ux = u % 3 - 1, uy = (u / 3) % 3 - 1, uz = u / 9 - 1;
+                for (int dz = -1; dz <= 1; ++dz)
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            if (face_steps_only && std::abs(dx) + std::abs(dy) + std::abs(dz) != 1) continue;
+                            const int wx = ux + dx, wy = uy + dy, wz = uz + dz;
+                            if (std::abs(wx) > 1 || std::abs(wy) > 1 || std::abs(wz) > 1) continue;
+                            const int worder = std::abs(wx) + std::abs(wy) + std::abs(wz);
+                            const int w = index(wx, wy, wz);
+                            if (worder == 0 || in[w] != value || seen[w] || (in_n18_only && worder == 3)) continue;
+                            seen[w] = count;
+                            stack[top++] = w;
+                        }
+            }
+        }
+        return count;
+    };
+    return components(true, false, false, false) == 1 && components(false, true, true, true) == 1;
+}
+
+}  // namespace
+
+// Parts thinner than a voxel that end (a horn's tip, a fin, a cup's wall) can miss the voxel centres over
+// several voxels and vanish from the solid without changing its topology, so nothing above restores them.
+// An outside voxel is such a part's when at most half of its octants are inside, face-connected, and, along
+// each axis, either they fill both of its layers (the part runs through it that way) or they fill one layer
+// whose side holds no inside neighbour (the part is thin that way: air beyond it, where a face, edge or slope
+// of the body or a groove's wall would have the body). Such voxels join the inside outward from the body, a
+// voxel where the part runs through it and its samples touch those of an inside neighbour across the face,
+// wave by wave in voxel order, as long as each is a simple point (the topology stays).
+size_t grow_thin_tips(const Grid& g, const std::vector<uint8_t>& octants, std::vector<uint8_t>& inside, std::vector<float>& distance) {
+    auto popcount = [](uint8_t m) {
+        int n = 0;
+        for (; m; m &= uint8_t(m - 1)) ++n;
+        return n;
+    };
+    // The octants of one layer of a voxel: bit o set where octant o is on side `side` of `axis`.
+    auto layer = [](int axis, int side) {
+        uint8_t m = 0;
+        for (int o = 0; o < 8; ++o)
+            if (((o >> axis) & 1) == (side > 0)) m |= uint8_t(1u << o);
+        return m;
+    };
+    auto eligible = [&](size_t v) {
+        int c[3];
+        g.coords(v, c);
+        const uint8_t m = octants[v];
+        if (inside[v] || !g.interior(c) || m == 0 || popcount(m) > 4 || !octants_connected(m)) return false;
+        auto neighbour = [&](int axis, int side) {
+            int d[3] = {c[0], c[1], c[2]};
+            d[axis] += side;
+            return g.voxel(d[0], d[1], d[2]);
+        };
+        bool grows = false;
+        for (int a = 0; a < 3; ++a) {
+            const bool low = (m & layer(a, -1)) != 0, high = (m & layer(a, 1)) != 0;
+            if (low && high) {
+                // The part runs through v along a: it grows from a body neighbour it touches on either side.
+                for (int s = -1; s <= 1; s += 2) {
+                    const size_t w = neighbour(a, s);
+                    grows = grows || (inside[w] && octants_touch(m, octants[w], a, s));
+                }
+            } else if (inside[neighbour(a, low ? -1 : 1)]) {
+                // Thin across a only if nothing inside backs it on the side its samples are: else v is the
+                // body's own boundary (a face, an edge or a slope between the voxel centres), or the wall of a
+                // groove narrower than a voxel.
+                return false;
+            }
+        }
+        return grows;
+    };
+    std::vector<size_t> wave;
+    for (size_t v = 0; v < inside.size(); ++v)
+        if (eligible(v)) wave.push_back(v);
+    size_t grown = 0;
+    std::vector<size_t> next;
+    while (!wave.empty()) {
+        next.clear();
+        for (size_t v : wave) {
+            if (!eligible(v) || !simple_to_add(g, inside, v)) continue;
+            inside[v] = 1;
+            distance[v] = float(-0.1 * g.h);
+            ++grown;
+            for_each_face_neighbour(g, v, [&](size_t w, int, int) {
+                if (!inside[w] && octants[w]) next.push_back(w);
+            });
+        }
+        std::sort(next.begin(), next.end());
+        next.erase(std::unique(next.begin(), next.end()), next.end());
+        wave.swap(next);
+    }
+    return grown;
+}
+
+}  // namespace rangequad::voxel

@@ -83,6 +83,12 @@ struct VoxelQuadOptions {
     // solid (or as empty) switch sides when that gives the solid a handle (or a tunnel) whose ends are far
     // apart around it. Needs a source with a distance.
     bool keep_thin_handles = true;
+    // Grow back parts thinner than a voxel that end (a horn's tip, a fin, a cup's thin wall), which miss the
+    // voxel centres and vanish without changing the topology: outside voxels at most half of whose octant
+    // samples are inside, touching the body's samples across a face, join the inside outward from the body
+    // while each keeps the topology (a simple point) and does not close a groove narrower than a voxel.
+    // Needs a source with a distance.
+    bool grow_thin_tips = true;
     // Inside parts (face-connected) of fewer voxels than this are dropped as specks below the resolution,
     // unless they are the largest part, and enclosed outside parts (bubbles) that small are filled; 0 or 1
     // keeps everything.
@@ -109,6 +115,7 @@ struct VoxelQuadStats {
     size_t thin_voxels = 0;     // outside voxels taken inside to join the pieces of thin parts
     size_t thin_handles = 0, handle_voxels = 0;  // loops of thin parts kept (keep_thin_handles), and their voxels
     size_t thin_tunnels = 0, tunnel_voxels = 0;  // narrow holes kept open, and the voxels taken out for them
+    size_t tip_voxels = 0;  // outside voxels grown inside to restore thin tips, fins and walls (grow_thin_tips)
     size_t filled_voxels = 0;   // outside voxels taken inside to join parts meeting along an edge only
     size_t split_vertices = 0;  // grid points that got more than one vertex
     size_t diagonal_collapses = 0, edge_rotations = 0;  // connectivity fixes kept
