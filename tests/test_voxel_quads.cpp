@@ -54,6 +54,8 @@ TEST(VoxelQuads, SphereTorusAndHollowSphereAreValidWithTheirGenus) {
         EXPECT_EQ(st.topology_refinements, 0u);
         EXPECT_EQ(st.solid_euler_characteristic, c.euler);
         EXPECT_EQ(st.fine_solid_euler_characteristic, c.euler);
+        EXPECT_EQ(st.solid_parts, 1u);
+        EXPECT_EQ(st.fine_solid_parts, 1u);
         EXPECT_EQ(st.voxel_size, c.voxel);
         double worst = 0.0;
         for (const Vec3& p : m.positions) worst = std::max(worst, std::abs(src.signed_distance(p)));
@@ -409,6 +411,7 @@ TEST(VoxelQuads, FusedPartsAreSeparatedByRefiningTheVoxelsUntilTheTopologyAgrees
     EXPECT_TRUE(st.topology_checked && st.topology_matched);
     EXPECT_GE(st.topology_refinements, 2u);  // a size that agrees, and one more to confirm it
     EXPECT_EQ(st.solid_euler_characteristic, 2);
+    EXPECT_EQ(st.solid_parts, 2u);
     EXPECT_LT(st.voxel_size, 0.1);
     EXPECT_EQ(st.requested_voxel_size, 0.1);
     double worst = 0.0;
@@ -424,6 +427,8 @@ TEST(VoxelQuads, FusedPartsAreSeparatedByRefiningTheVoxelsUntilTheTopologyAgrees
     EXPECT_EQ(st.voxel_size, 0.1);
     EXPECT_EQ(st.solid_euler_characteristic, 1);
     EXPECT_EQ(st.fine_solid_euler_characteristic, 2);
+    EXPECT_EQ(st.solid_parts, 1u);
+    EXPECT_EQ(st.fine_solid_parts, 2u);
 }
 
 // A fin 0.03 thick (x in [0.01, 0.04]) standing 0.6 high on a block whose top is z = 0, at h = 0.1: the grid

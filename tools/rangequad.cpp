@@ -660,17 +660,18 @@ int run_mesh(const MeshArgs& a) {
             std::printf("\n");
             if (r.voxel.topology_matched && r.voxel.voxel_size < r.voxel.requested_voxel_size)
                 std::printf("voxel quads: voxels of %.4g instead of %.4g (%zu smaller sizes probed) so that the solid keeps "
-                            "the topology its sampling at twice the resolution shows (Euler characteristic %ld): features "
-                            "thinner than the requested quads need more of them\n",
+                            "the topology its sampling at twice the resolution shows (%zu parts, Euler characteristic %ld): "
+                            "features thinner than the requested quads need more of them\n",
                             r.voxel.voxel_size, r.voxel.requested_voxel_size, r.voxel.topology_refinements,
-                            r.voxel.solid_euler_characteristic);
+                            r.voxel.solid_parts, r.voxel.solid_euler_characteristic);
             if (r.voxel.topology_checked && !r.voxel.topology_matched)
                 std::fprintf(stderr,
-                             "warning: the voxel solid's Euler characteristic (%ld) is not the %ld its sampling at twice "
-                             "the resolution shows, even with up to %.3g times the quads: features thinner than the quads "
-                             "may have lost or gained loops; ask for more quads (--quads) to keep them\n",
-                             r.voxel.solid_euler_characteristic, r.voxel.fine_solid_euler_characteristic,
-                             VoxelQuadOptions{}.max_topology_refinement);
+                             "warning: the voxel solid (%zu parts, Euler characteristic %ld) is not what its sampling at "
+                             "twice the resolution shows (%zu parts, %ld), even with up to %.3g times the quads: features "
+                             "thinner than the quads may have lost or gained loops or parts; ask for more quads (--quads) "
+                             "to keep them\n",
+                             r.voxel.solid_parts, r.voxel.solid_euler_characteristic, r.voxel.fine_solid_parts,
+                             r.voxel.fine_solid_euler_characteristic, VoxelQuadOptions{}.max_topology_refinement);
         }
         std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
@@ -743,7 +744,8 @@ int run_mesh(const MeshArgs& a) {
                           {"requested_voxel_size", r.voxel.requested_voxel_size}, {"topology_checked", r.voxel.topology_checked},
                           {"topology_matched", r.voxel.topology_matched}, {"topology_refinements", r.voxel.topology_refinements},
                           {"solid_euler_characteristic", r.voxel.solid_euler_characteristic},
-                          {"fine_solid_euler_characteristic", r.voxel.fine_solid_euler_characteristic}};
+                          {"fine_solid_euler_characteristic", r.voxel.fine_solid_euler_characteristic},
+                          {"solid_parts", r.voxel.solid_parts}, {"fine_solid_parts", r.voxel.fine_solid_parts}};
             j["seconds"]["voxel_quads"] = r.seconds_voxel;
         }
         j["quads"] = rep.faces_by_size.count(4) ? rep.faces_by_size.at(4) : 0;

@@ -68,6 +68,10 @@ void drop_small_parts(const Grid& g, std::vector<uint8_t>& inside, uint8_t value
 // for a solid whose boundary is a closed surface, half the surface's (1 - genus per part, +1 per cavity).
 long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& inside);
 
+// Parts of the union of the inside voxels as closed cubes (26-connected: cubes meeting in an edge or a corner
+// are one part, as the mesh's filling of edge contacts makes them).
+size_t solid_part_count(const Grid& g, const std::vector<uint8_t>& inside);
+
 // The grid at twice the resolution (same origin, half the spacing), and the solid its octant samples show.
 Grid fine_grid(const Grid& g);
 std::vector<uint8_t> fine_solid(const Grid& g, const std::vector<uint8_t>& octants);

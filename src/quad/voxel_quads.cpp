@@ -457,9 +457,22 @@ VoxelSolid build_voxel_solid(const RangeImageSet& images, const SceneSource* sur
     return solid;
 }
 
+// What the topology check compares: the Euler characteristic and the number of parts (one part of genus 3
+// and two of genus 4 and 0 have the same characteristic).
+struct SolidTopology {
+    long euler = 0;
+    size_t parts = 0;
+    bool operator==(const SolidTopology& o) const { return euler == o.euler && parts == o.parts; }
+    bool operator!=(const SolidTopology& o) const { return !(*this == o); }
+};
+
+SolidTopology solid_topology(const Grid& g, const std::vector<uint8_t>& inside) {
+    return {voxel::solid_euler_characteristic(g, inside), voxel::solid_part_count(g, inside)};
+}
+
 // The solid at twice the resolution (its octant samples), with its specks and bubbles dropped as the voxel
-// solid's are (the same volume), and its Euler characteristic; nullopt when it would exceed max_voxels.
-std::optional<long> fine_solid_euler(const VoxelSolid& solid, const VoxelQuadOptions& options, size_t max_voxels) {
+// solid's are (the same volume), and its topology; nullopt when it would exceed max_voxels.
+std::optional<SolidTopology> fine_solid_topology(const VoxelSolid& solid, const VoxelQuadOptions& options, size_t max_voxels) {
     if (solid.octants.empty()) return std::nullopt;
     const Grid fine = voxel::fine_grid(solid.g);
     if (fine.voxel_count() > max_voxels) return std::nullopt;
@@ -469,7 +482,7 @@ std::optional<long> fine_solid_euler(const VoxelSolid& solid, const VoxelQuadOpt
         voxel::drop_small_parts(fine, inside, 1, 8 * size_t(options.min_part_voxels), parts, voxels);
         voxel::drop_small_parts(fine, inside, 0, 8 * size_t(options.min_part_voxels), parts, voxels);
     }
-    return voxel::solid_euler_characteristic(fine, inside);
+    return solid_topology(fine, inside);
 }
 
 }  // namespace
@@ -508,12 +521,12 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         };
         struct Try {
             double h;
-            long coarse;
-            std::optional<long> fine;
+            SolidTopology coarse;
+            std::optional<SolidTopology> fine;
             bool agrees() const { return fine && *fine == coarse; }
         };
-        std::vector<Try> tries = {{h, voxel::solid_euler_characteristic(solid.g, solid.inside), fine_solid_euler(solid, options, kMaxFineVoxels)}};
-        std::optional<long> agreed;
+        std::vector<Try> tries = {{h, solid_topology(solid.g, solid.inside), fine_solid_topology(solid, options, kMaxFineVoxels)}};
+        std::optional<SolidTopology> agreed;
         if (tries[0].agrees()) agreed = tries[0].coarse;
         VoxelSolid last;
         VoxelQuadStats last_stats;
@@ -524,7 +537,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
             if ((!confirming && faces > options.max_topology_refinement) || !fits(next)) break;
             last_stats = pristine;
             last = build_voxel_solid(images, surface, parity, next, options, last_stats);
-            tries.push_back({next, voxel::solid_euler_characteristic(last.g, last.inside), fine_solid_euler(last, options, kMaxFineVoxels)});
+            tries.push_back({next, solid_topology(last.g, last.inside), fine_solid_topology(last, options, kMaxFineVoxels)});
             const Try& previous = tries[tries.size() - 2];
             if (tries.back().agrees() && previous.agrees() && previous.coarse == tries.back().coarse) agreed = previous.coarse;
             if (!tries.back().fine) break;
@@ -550,8 +563,11 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
         st.topology_checked = checked;
         st.topology_refinements = refinements;
         st.topology_matched = agreed.has_value();
-        st.solid_euler_characteristic = tries[chosen].coarse;
-        st.fine_solid_euler_characteristic = agreed ? *agreed : tries[0].fine.value_or(tries[0].coarse);
+        const SolidTopology fine = agreed ? *agreed : tries[0].fine.value_or(tries[0].coarse);
+        st.solid_euler_characteristic = tries[chosen].coarse.euler;
+        st.solid_parts = tries[chosen].coarse.parts;
+        st.fine_solid_euler_characteristic = fine.euler;
+        st.fine_solid_parts = fine.parts;
     }
     st.voxel_size = h;
     st.requested_voxel_size = options.voxel_size;

@@ -118,3 +118,34 @@ std::vector<uint8_t> fine_solid(const Grid& g, const std::vector<uint8_t>& octan
 }
 
 }  // namespace rangequad::voxel
+
+namespace rangequad::voxel {
+
+size_t solid_part_count(const Grid& g, const std::vector<uint8_t>& inside) {
+    std::vector<uint8_t> seen(inside.size(), 0);
+    std::vector<size_t> stack;
+    size_t parts = 0;
+    for (size_t v0 = 0; v0 < inside.size(); ++v0) {
+        if (!inside[v0] || seen[v0]) continue;
+        ++parts;
+        seen[v0] = 1;
+        stack.assign(1, v0);
+        while (!stack.empty()) {
+            const size_t v = stack.back();
+            stack.pop_back();
+            int c[3];
+            g.coords(v, c);
+            for (int dz = -1; dz <= 1; ++dz)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const int x = c[0] + dx, y = c[1] + dy, z = c[2] + dz;
+                        if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1] || z >= g.n[2]) continue;
+                        const size_t w = g.voxel(x, y, z);
+                        if (inside[w] && !seen[w]) seen[w] = 1, stack.push_back(w);
+                    }
+        }
+    }
+    return parts;
+}
+
+}  // namespace rangequad::voxel

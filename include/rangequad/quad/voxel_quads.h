@@ -94,8 +94,8 @@ struct VoxelQuadOptions {
     // keeps everything.
     int min_part_voxels = 8;
     // Up to this many times the faces of voxel_size, the grid is refined (voxels 0.87 x smaller each time)
-    // while the voxel solid's Euler characteristic differs from that of the solid its octant samples show at
-    // twice the resolution (specks and bubbles of the same volume dropped from both): features thinner than
+    // while the voxel solid's Euler characteristic or number of parts differs from that of the solid its
+    // octant samples show at twice the resolution (specks and bubbles of the same volume dropped from both): features thinner than
     // the quads (a skull's bones, an arm close to a body) lose or gain loops that more quads keep. If no size
     // within the bound agrees, voxel_size is kept and VoxelQuadStats::topology_matched says so. 1 or less:
     // no check. Needs a source with a distance; skipped when the finer solid would exceed 2^26 voxels.
@@ -124,11 +124,12 @@ struct VoxelQuadStats {
     size_t feature_vertices = 0;    // on a sharp edge or corner after the last round
     bool inside_from_distance = false;  // else from the range images' hit parity
     // The topology check (VoxelQuadOptions::max_topology_refinement): whether it ran, the refinements
-    // tried, whether the solid used agrees with its finer sampling, and the two Euler characteristics (of
-    // the solid used when they agree, else of the first try).
+    // tried, whether the solid used agrees with its finer sampling, and the two Euler characteristics and
+    // part counts (of the solid used and the agreed value when they agree, else of the first try).
     bool topology_checked = false, topology_matched = false;
     size_t topology_refinements = 0;  // smaller sizes probed (the one used may be any of them, or the first)
     long solid_euler_characteristic = 0, fine_solid_euler_characteristic = 0;
+    size_t solid_parts = 0, fine_solid_parts = 0;
     double seconds = 0.0;
 };
 
