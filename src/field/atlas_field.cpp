@@ -59,6 +59,21 @@ FieldGraph make_field_graph(const Atlas& atlas, const RangeImageSet& set, const 
         g.normal[t] = atlas.triangle_normal[t].cast<double>().normalized();
         g.area[t] = double(atlas.energy_weight.empty() ? atlas.triangle_area[t] : atlas.energy_weight[t]);
     });
+    // The smoothness terms are dimensionless (edge weights are 1 or area ratios) but the alignment terms
+    // integrate over area: in scene units their balance would go with the square of the unit, a terrain in
+    // metres aligning 1e6 times harder to its (faceted, noisy) curvature than the same terrain in km, which
+    // gave it dozens of singularities and thousands of cycle-violating triangles where the km version had
+    // none. Areas are therefore measured in units of R^2, R = sqrt(A / 4 pi) the radius of the sphere of
+    // the same (Eq. 9, overlaps once) area A: scale-invariant, and the unit sphere, near which the scenes
+    // the defaults were tuned on lie, keeps the balance it had.
+    {
+        double total = 0.0;
+        for (size_t t = 0; t < n; ++t) total += g.area[t];
+        if (total > 0.0) {
+            const double per_unit = 4.0 * kPi / total;
+            for (double& a : g.area) a *= per_unit;
+        }
+    }
     // Edges: same-image adjacencies and overlaps, each unordered pair once (a < b), sorted by (a, b). Built in
     // order, without a global sort: per node the (at most three) same-image neighbours above it, sorted, are
     // merged with its overlap list above it (already sorted by `other`); counted first, then filled in
