@@ -145,6 +145,7 @@ struct MeshArgs {
     size_t max_param_samples = kDefaultMaxParamSamples;
     bool no_repair = false;
     bool voxel_features = false;
+    double min_coverage = PipelineOptions{}.min_open_coverage;
 };
 
 struct PreviewArgs {
@@ -625,6 +626,7 @@ int run_mesh(const MeshArgs& a) {
     o.quads.write_uv = a.uv;
     o.repair = !a.no_repair;
     o.check.require_closed = !a.in.open;  // an open surface keeps its boundary loops
+    o.min_open_coverage = a.min_coverage;
     if (!a.atlas.field_file.empty()) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
@@ -662,6 +664,8 @@ int run_mesh(const MeshArgs& a) {
         std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
                     rep.irregular_vertices, rep.boundary_loops, 100.0 * rep.good_corner_fraction);
+        if (r.param && r.method_used == MeshMethod::Parametrization)
+            std::printf("coverage: %s\n", coverage_summary(r.param->coverage).c_str());
         std::printf("check: %s\n", validity_summary(rep).c_str());
         if (mesh_components > 0 && mesh_components != rep.components.size() && !a.in.open)
             std::printf("parts: the input's %zu pieces of triangles (connected by shared vertices) make %zu closed "
@@ -718,6 +722,14 @@ int run_mesh(const MeshArgs& a) {
                                 {"extracted_quads", r.param->quads.stats.quads},
                                 {"valid", r.param->report.validity.valid}, {"validity", validity_summary(r.param->report)},
                                 {"boundary_loops", r.param->report.boundary_loops}};
+            const SurfaceCoverage& c = r.param->coverage;
+            nlohmann::json regions = nlohmann::json::array();
+            for (const UncoveredRegion& u : c.largest_uncovered)
+                regions.push_back({{"position", {u.position.x(), u.position.y(), u.position.z()}}, {"area", u.area}, {"triangles", u.triangles}});
+            j["param_quads"]["coverage"] = {{"fraction", c.fraction}, {"required", r.param->report.validity.coverage_required},
+                                            {"seen_area", c.seen_area}, {"covered_area", c.covered_area}, {"boundary_band_area", c.boundary_band_area}, {"mesh_area", c.mesh_area},
+                                            {"tolerance", c.tolerance}, {"uncovered_regions", c.uncovered_regions},
+                                            {"largest_uncovered", regions}};
             j["seconds"]["quads"] = r.param->parametrized.seconds.quads;
             j["seconds"]["repair"] = r.param->seconds_repair;
         }
@@ -1076,6 +1088,11 @@ int main(int argc, char** argv) {
     mesh->add_flag("--msh22", ma.msh22, "Write Gmsh MSH 2.2 instead of 4.1 (bempp-cl reads 2.2)");
     mesh->add_flag("--uv", ma.uv, "Write per-vertex parametric coordinates (OBJ vt, PLY u v)");
     mesh->add_flag("--keep-invalid", ma.keep_invalid, "Write the mesh even when it fails validation (exit code stays 1)");
+    mesh->add_option("--min-coverage", ma.min_coverage,
+                     "With --open: the fraction of the surface the range images see that the quads must cover, or the "
+                     "mesh is invalid (a region dropped by the extraction is otherwise just one more boundary loop; "
+                     "default " + std::to_string(PipelineOptions{}.min_open_coverage).substr(0, 4) + ", 0: no requirement)")
+        ->check(CLI::Range(0.0, 1.0));
     mesh->add_flag("--no-repair", ma.no_repair, "Skip the repair of extraction's defects (small holes, odd faces) before the check");
     mesh->add_flag("-v,--verbose", ma.verbose, "Print timings per stage");
     mesh->add_option("--method", ma.method,

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include <chrono>
+#include <cstdio>
 #include <string>
 
 #include "rangequad/core/error.h"
@@ -18,6 +19,30 @@ double timed(F&& f) {
     const auto start = std::chrono::steady_clock::now();
     f();
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Marks `report` invalid when the mesh covers less than `required` of the seen surface, with the largest
+// uncovered regions as its problems.
+void require_coverage(const SurfaceCoverage& coverage, double required, MeshReport& report) {
+    MeshValidity& v = report.validity;
+    v.coverage_fraction = coverage.fraction;
+    v.coverage_required = required;
+    v.covers_seen_surface = !(coverage.fraction < required);
+    if (v.covers_seen_surface) return;
+    v.valid = false;
+    std::vector<MeshProblem> uncovered;
+    for (const UncoveredRegion& region : coverage.largest_uncovered) {
+        MeshProblem problem;
+        problem.kind = "uncovered_region";
+        problem.position = region.position;
+        char detail[96];
+        std::snprintf(detail, sizeof detail, "%.3g%% of the seen surface (area %.4g) has no quads", 100.0 * region.area / coverage.seen_area, region.area);
+        problem.detail = detail;
+        uncovered.push_back(problem);
+    }
+    // First: they explain the boundary loops listed after them.
+    report.problems.insert(report.problems.begin(), uncovered.begin(), uncovered.end());
+    report.problem_counts["uncovered_region"] = coverage.uncovered_regions;
 }
 
 }  // namespace
@@ -96,9 +121,14 @@ MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surfa
         for (Vec3& p : out.quads.mesh.positions) p += shift;
         for (ExtractionProblem& problem : out.quads.problems)
             if (problem.position != Vec3::Zero()) problem.position += shift;  // zero: a summary
+        for (MeshProblem& problem : out.report.problems) problem.position += shift;
+        for (UncoveredRegion& region : out.coverage.largest_uncovered) region.position += shift;
         out.origin_shift = shift;
         return out;
     }
+    if (!(options.min_open_coverage >= 0.0 && options.min_open_coverage <= 1.0))
+        throw InputError("mesh_range_images: PipelineOptions::min_open_coverage (--min-coverage) must be in [0, 1], got " +
+                         std::to_string(options.min_open_coverage));
     MeshedAtlas out;
     out.parametrized = parametrize_range_images(set, options);
     if (options.progress) options.progress("quads");
@@ -111,7 +141,11 @@ MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surfa
         out.seconds_repair = timed([&] { out.repair = repair_quad_mesh(out.quads.mesh, onto, options.repair_options); });
     }
     if (options.progress) options.progress("check");
-    out.seconds_check = timed([&] { out.report = check_mesh(out.quads.mesh, options.check); });
+    out.seconds_check = timed([&] {
+        out.report = check_mesh(out.quads.mesh, options.check);
+        out.coverage = measure_surface_coverage(p.atlas, out.quads.mesh, p.param.quad_size, options.coverage);
+        require_coverage(out.coverage, options.check.require_closed ? 0.0 : options.min_open_coverage, out.report);
+    });
     return out;
 }
 

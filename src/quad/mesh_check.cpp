@@ -479,6 +479,12 @@ std::string validity_summary(const MeshReport& r) {
     if (!v.no_self_intersections)
         why.push_back(std::to_string(r.self_intersecting_pairs) + " self-intersecting face pairs");
     if (!v.no_degenerate_faces) why.push_back(std::to_string(r.degenerate_faces) + " degenerate faces");
+    if (!v.covers_seen_surface) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "covers only %.1f%% of the surface the range images see (at least %.1f%% required)",
+                      100.0 * v.coverage_fraction, 100.0 * v.coverage_required);
+        why.push_back(buf);
+    }
     if (why.empty()) return "valid";
     std::string out;
     for (size_t i = 0; i < why.size(); ++i) out += (i ? ", " : "") + why[i];

@@ -13,6 +13,7 @@
 #include "rangequad/quad/mesh_check.h"
 #include "rangequad/quad/quad_extraction.h"
 #include "rangequad/quad/quad_mesh_repair.h"
+#include "rangequad/quad/surface_coverage.h"
 #include "rangequad/quad/voxel_quads.h"
 #include "rangequad/scene/scene_source.h"
 
@@ -37,6 +38,13 @@ struct PipelineOptions {
     bool repair = true;
     QuadRepairOptions repair_options;
     MeshCheckOptions check;
+    // The quads are measured against the surface the range images see (surface_coverage.h). To the check, a
+    // region the extraction dropped is just one more boundary loop, which an open surface (check.require_closed
+    // false) is allowed: such a mesh covering less than this fraction is invalid (validity.covers_seen_surface,
+    // and a problem "uncovered_region" per large uncovered region). Closed meshes are measured and reported
+    // only. In [0, 1]; 0 requires nothing (the coverage is still measured).
+    double min_open_coverage = 0.9;
+    SurfaceCoverageOptions coverage;
     // Voxel quads (mesh_quads): everything but voxel_size, which follows the quad size, and snap_to_surface,
     // which follows quads.snap_to_surface.
     VoxelQuadOptions voxel;
@@ -82,12 +90,14 @@ struct MeshedAtlas {
     ParametrizedAtlas parametrized;
     QuadExtraction quads;  // quads.mesh repaired when options.repair; quads.stats are extraction's own
     QuadRepairReport repair;  // all zero without options.repair
-    MeshReport report;    // check_mesh of quads.mesh with options.check
+    MeshReport report;    // check_mesh of quads.mesh with options.check, and the coverage requirement
+    SurfaceCoverage coverage;  // of the seen surface by quads.mesh
     double seconds_repair = 0.0, seconds_check = 0.0;
 };
 
-// The whole job: parametrize, extract the quads (snapped onto `surface` when given), repair, validate. The mesh is
-// returned whether or not it is valid; the caller decides what to write.
+// The whole job: parametrize, extract the quads (snapped onto `surface` when given), repair, validate (check_mesh,
+// and for an open surface the coverage, see PipelineOptions::min_open_coverage). The mesh is returned whether
+// or not it is valid; the caller decides what to write. Throws InputError for min_open_coverage outside [0, 1].
 MeshedAtlas mesh_range_images(const RangeImageSet& set, const SceneSource* surface, const PipelineOptions& options = {});
 
 }  // namespace rangequad

@@ -61,7 +61,8 @@ struct ComponentReport {
 };
 
 // Something wrong, where it is. `kind` is one of: boundary_loop, non_manifold_edge, non_manifold_vertex,
-// flipped_face, non_orientable_patch, inward_component, degenerate_face, self_intersection, non_quad_face.
+// flipped_face, non_orientable_patch, inward_component, degenerate_face, self_intersection, non_quad_face;
+// and, added by the pipeline only, uncovered_region (see PipelineOptions::min_open_coverage).
 struct MeshProblem {
     std::string kind;
     Vec3 position = Vec3::Zero();
@@ -78,7 +79,12 @@ struct MeshValidity {
     bool no_self_intersections = false;  // (true when the test was not run)
     bool no_degenerate_faces = false;
     bool pure_quad_required = true, closed_required = true;  // the options' requirements
-    bool valid = false;  // all of the above that the options require
+    // Set by the pipeline, never by check_mesh (which has no range images to compare with): the fraction
+    // of the surface the range images see that the mesh covers (surface_coverage.h), and the fraction it
+    // must reach (0: not required; the pipeline requires it of open meshes).
+    double coverage_fraction = 1.0, coverage_required = 0.0;
+    bool covers_seen_surface = true;  // coverage_fraction >= coverage_required
+    bool valid = false;  // all of the above that the options (and the pipeline) require
 };
 
 struct MeshReport {
