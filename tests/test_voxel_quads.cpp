@@ -12,6 +12,7 @@
 #include "rangequad/quad/mesh_check.h"
 #include "rangequad/quad/voxel_quads.h"
 #include "rangequad/scene/csg_source.h"
+#include "rangequad/scene/load_scene.h"
 
 using namespace rangequad;
 using rangequad::test::translation;
@@ -464,4 +465,38 @@ TEST(VoxelQuads, ThinFinsThatMissTheVoxelCentresGrowBackFromTheBody) {
     EXPECT_LT(reach(true, st), 0.1);
     EXPECT_EQ(st.tip_voxels, 60u);
     EXPECT_EQ(st.topology_refinements, 0u);
+}
+
+// The sphere bores (OpenSCAD's example001: a sphere minus three orthogonal cylinders) at the default 3000
+// quads' voxel size: where the bores meet the sphere the relaxation pulls a few vertices onto the concave
+// creases, leaving corners of about 10 degrees. The worst-corner fix moves them to nearby places on the
+// surface that open those corners past 25 degrees, keeping the mesh valid, of its genus and on the surface.
+TEST(VoxelQuads, WorstCornersAreOpenedWithoutLeavingTheSurface) {
+    const LoadedScene scene = load_scene(RQ_SHARED_DATA_DIR "/csg/sphere_bores.csg");
+    auto mesh_of = [&](double worst_corner_deg, VoxelQuadStats& st) {
+        VoxelQuadOptions o;
+        o.voxel_size = 2.06133466910896;  // what mesh chooses for 3000 quads
+        o.worst_corner_deg = worst_corner_deg;
+        return voxel_quad_mesh(RangeImageSet{}, scene.source.get(), o, &st);
+    };
+    VoxelQuadStats st;
+    const PolyMesh unfixed = mesh_of(0.0, st);
+    const MeshReport before = check_mesh(unfixed);
+    EXPECT_LT(before.quad_corner_angles_deg.min, 25.0);  // what the fix is for
+    EXPECT_EQ(st.corner_fix_vertices, 0u);
+    const PolyMesh fixed = mesh_of(25.0, st);
+    const MeshReport after = check_mesh(fixed);
+    EXPECT_TRUE(after.validity.valid) << validity_summary(after);
+    EXPECT_EQ(genera(after), std::vector<int>{5});
+    EXPECT_GE(after.quad_corner_angles_deg.min, 25.0);
+    EXPECT_LE(after.quad_corner_angles_deg.max, before.quad_corner_angles_deg.max);
+    EXPECT_GT(st.corner_fix_vertices, 0u);
+    // The moved vertices stay on the surface: no vertex is farther from it than before (the untangling's
+    // few vertices off the surface are the same in both).
+    auto farthest = [&](const PolyMesh& m) {
+        double worst = 0.0;
+        for (const Vec3& p : m.positions) worst = std::max(worst, std::abs(scene.source->signed_distance(p)));
+        return worst;
+    };
+    EXPECT_LE(farthest(fixed), farthest(unfixed) + 1e-9);
 }

@@ -752,7 +752,7 @@ int run_mesh(const MeshArgs& a) {
                           {"thin_voxels", r.voxel.thin_voxels}, {"thin_handles", r.voxel.thin_handles}, {"handle_voxels", r.voxel.handle_voxels}, {"thin_tunnels", r.voxel.thin_tunnels}, {"tunnel_voxels", r.voxel.tunnel_voxels}, {"tip_voxels", r.voxel.tip_voxels}, {"filled_voxels", r.voxel.filled_voxels}, {"dropped_specks", r.voxel.dropped_parts}, {"filled_bubbles", r.voxel.filled_bubbles}, {"split_vertices", r.voxel.split_vertices},
                           {"inside_from_distance", r.voxel.inside_from_distance}, {"diagonal_collapses", r.voxel.diagonal_collapses},
                           {"edge_rotations", r.voxel.edge_rotations}, {"connectivity_fix_undone", r.voxel.connectivity_fix_undone},
-                          {"feature_vertices", r.voxel.feature_vertices}, {"voxel_size", r.voxel.voxel_size},
+                          {"feature_vertices", r.voxel.feature_vertices}, {"corner_fix_vertices", r.voxel.corner_fix_vertices}, {"voxel_size", r.voxel.voxel_size},
                           {"requested_voxel_size", r.voxel.requested_voxel_size}, {"topology_checked", r.voxel.topology_checked},
                           {"topology_matched", r.voxel.topology_matched}, {"topology_refinements", r.voxel.topology_refinements},
                           {"solid_euler_characteristic", r.voxel.solid_euler_characteristic},

@@ -485,6 +485,96 @@ std::optional<SolidTopology> fine_solid_topology(const VoxelSolid& solid, const 
     return solid_topology(fine, inside);
 }
 
+// A few corners per mesh come out nearly flat or folded shut (2-10 degrees: where the relaxation and the moves
+// onto the surface pulled a vertex onto a crease, or between the two sides of a thin part). Each vertex of a
+// corner outside [bad_deg, 180 - bad_deg] tries a few places (its neighbours' mean, its quads' centres, and
+// halfway to each, moved onto the surface) and takes the one whose quads have the best worst corner, if that
+// beats its own; vertices in order, a few passes. Faces that cross afterwards get their vertices back.
+// Returns the vertices moved and kept.
+size_t improve_worst_corners(PolyMesh& mesh, const SceneSource* surface, double bad_deg) {
+    const size_t nv = mesh.positions.size();
+    std::vector<std::vector<uint32_t>> faces_of(nv);
+    for (size_t f = 0; f < mesh.face_count(); ++f)
+        for (uint32_t c = 0; c < mesh.face_size(f); ++c) faces_of[mesh.face(f)[c]].push_back(uint32_t(f));
+    auto corner = [&](const std::vector<Vec3>& p, size_t f, uint32_t c) {
+        const uint32_t n = mesh.face_size(f);
+        const uint32_t* q = mesh.face(f);
+        const Vec3 a = p[q[(c + n - 1) % n]] - p[q[c]], b = p[q[(c + 1) % n]] - p[q[c]];
+        const double la = a.norm(), lb = b.norm();
+        if (!(la > 0.0 && lb > 0.0)) return 0.0;
+        return std::acos(std::clamp(a.dot(b) / (la * lb), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+    };
+    // How far the worst corner of v's quads is from flat or shut (90 at best).
+    auto worst_around = [&](const std::vector<Vec3>& p, uint32_t v) {
+        double worst = 90.0;
+        for (uint32_t f : faces_of[v])
+            for (uint32_t c = 0; c < mesh.face_size(f); ++c) {
+                const double a = corner(p, f, c);
+                worst = std::min(worst, std::min(a, 180.0 - a));
+            }
+        return worst;
+    };
+    std::vector<Vec3>& p = mesh.positions;
+    const std::vector<Vec3> before = p;
+    std::vector<uint8_t> moved(nv, 0);
+    for (int pass = 0; pass < 3; ++pass) {
+        bool any = false;
+        for (uint32_t v = 0; v < nv; ++v) {
+            const double current = worst_around(p, v);
+            if (current >= bad_deg) continue;
+            std::vector<Vec3> candidates;
+            Vec3 mean = Vec3::Zero();
+            size_t neighbours = 0;
+            for (uint32_t f : faces_of[v]) {
+                const uint32_t n = mesh.face_size(f);
+                const uint32_t* q = mesh.face(f);
+                Vec3 centre = Vec3::Zero();
+                for (uint32_t c = 0; c < n; ++c) {
+                    centre += p[q[c]];
+                    if (q[c] == v) mean += p[q[(c + 1) % n]] + p[q[(c + n - 1) % n]], neighbours += 2;
+                }
+                candidates.push_back(centre / double(n));
+            }
+            if (neighbours == 0) continue;
+            candidates.push_back(mean / double(neighbours));
+            for (size_t k = 0, count = candidates.size(); k < count; ++k) candidates.push_back(0.5 * (p[v] + candidates[k]));
+            const Vec3 keep = p[v];
+            Vec3 best = keep;
+            double best_score = current;
+            for (Vec3 x : candidates) {
+                if (surface) {
+                    const Vec3 q = surface->closest_point(x);
+                    if (q.allFinite()) x = q;
+                }
+                p[v] = x;
+                const double score = worst_around(p, v);
+                if (score > best_score + 1e-9) best_score = score, best = x;
+            }
+            p[v] = best;
+            if (best != keep) moved[v] = 1, any = true;
+        }
+        if (!any) break;
+    }
+    // Nothing may cross that did not: faces of moved vertices that cross get all their vertices back.
+    for (int round = 0; round < 4; ++round) {
+        bool reverted = false;
+        for (const auto& [f, g] : find_self_intersections(mesh))
+            for (uint32_t face : {f, g}) {
+                bool touched = false;
+                for (uint32_t c = 0; c < mesh.face_size(face); ++c) touched |= moved[mesh.face(face)[c]] != 0;
+                if (!touched) continue;
+                for (uint32_t c = 0; c < mesh.face_size(face); ++c) {
+                    const uint32_t v = mesh.face(face)[c];
+                    if (moved[v]) p[v] = before[v], moved[v] = 0, reverted = true;
+                }
+            }
+        if (!reverted) break;
+    }
+    size_t kept = 0;
+    for (uint8_t m : moved) kept += m;
+    return kept;
+}
+
 }  // namespace
 
 PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface, const VoxelQuadOptions& options,
@@ -689,6 +779,8 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     }
     if (!options.fix_connectivity || st.connectivity_fix_undone)
         place_along_surface(mesh, nets, mid, snap ? surface : nullptr, options, st.unsnapped_vertices, &st.feature_vertices);
+    if (options.worst_corner_deg > 0.0)
+        st.corner_fix_vertices = improve_worst_corners(mesh, snap ? surface : nullptr, options.worst_corner_deg);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats_out) *stats_out = st;
     return mesh;

@@ -74,6 +74,10 @@ struct VoxelQuadOptions {
     QuadValenceOptions valence;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
     bool untangle = true;
+    // Last, each vertex of a corner within this many degrees of flat or shut (a handful per mesh, where a
+    // vertex was pulled onto a crease or between a thin part's sides) moves to the nearby place on the surface
+    // that gives its quads the best worst corner, unless that makes faces cross. 0: off.
+    double worst_corner_deg = 25.0;
     // Join the pieces that a part thinner than a voxel (a tail, a spoke) falls into where it misses the voxel
     // centres: outside voxels holding some of the solid (at one of 8 octant samples) become inside along the
     // shortest chains between pieces. Needs a source with a distance.
@@ -122,6 +126,7 @@ struct VoxelQuadStats {
     bool connectivity_fix_undone = false;  // the fixes left faces crossing: the staircase connectivity kept
     size_t unsnapped_vertices = 0;  // put back off the surface because faces crossed there
     size_t feature_vertices = 0;    // on a sharp edge or corner after the last round
+    size_t corner_fix_vertices = 0;  // moved by the worst-corner fix (VoxelQuadOptions::worst_corner_deg)
     bool inside_from_distance = false;  // else from the range images' hit parity
     // The topology check (VoxelQuadOptions::max_topology_refinement): whether it ran, the refinements
     // tried, whether the solid used agrees with its finer sampling, and the two Euler characteristics and
