@@ -7,46 +7,64 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
+#include "rangequad/core/union_find.h"
 #include "voxel_grid.h"
 
 namespace rangequad::voxel {
 
+namespace {
+
+// Labels the connected parts of the voxels equal to `value` in one pass over the grid (each voxel joined to
+// its already visited neighbours: the face neighbours at -x, -y, -z, or with `corners` all 13 of the 26 that
+// come before it), so the memory is walked in order rather than by a flood fill's jumps. The sets' roots
+// are the parts.
+UnionFind label_parts(const Grid& g, const std::vector<uint8_t>& inside, uint8_t value, bool corners) {
+    UnionFind parts(inside.size());
+    const size_t sx = 1, sy = size_t(g.n[0]), sz = size_t(g.n[0]) * size_t(g.n[1]);
+    auto same = [&](size_t v) { return (inside[v] != 0) == (value != 0); };
+    for (int k = 0; k < g.n[2]; ++k)
+        for (int j = 0; j < g.n[1]; ++j)
+            for (int i = 0; i < g.n[0]; ++i) {
+                const size_t v = g.voxel(i, j, k);
+                if (!same(v)) continue;
+                if (!corners) {
+                    if (i > 0 && same(v - sx)) parts.unite(uint32_t(v), uint32_t(v - sx));
+                    if (j > 0 && same(v - sy)) parts.unite(uint32_t(v), uint32_t(v - sy));
+                    if (k > 0 && same(v - sz)) parts.unite(uint32_t(v), uint32_t(v - sz));
+                    continue;
+                }
+                for (int dz = -1; dz <= 0; ++dz)
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            // The 13 neighbours before v in voxel order.
+                            if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
+                            const int x = i + dx, y = j + dy, z = k + dz;
+                            if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1]) continue;
+                            const size_t w = g.voxel(x, y, z);
+                            if (same(w)) parts.unite(uint32_t(v), uint32_t(w));
+                        }
+            }
+    return parts;
+}
+
+}  // namespace
+
 void drop_small_parts(const Grid& g, std::vector<uint8_t>& inside, uint8_t value, size_t min_voxels, size_t& parts,
                       size_t& voxels) {
-    std::vector<uint32_t> part(inside.size(), UINT32_MAX);
-    std::vector<size_t> part_size;
-    std::vector<size_t> stack;
-    for (size_t v0 = 0; v0 < inside.size(); ++v0) {
-        if (inside[v0] != value || part[v0] != UINT32_MAX) continue;
-        const uint32_t id = uint32_t(part_size.size());
-        part_size.push_back(0);
-        stack.assign(1, v0);
-        part[v0] = id;
-        while (!stack.empty()) {
-            const size_t v = stack.back();
-            stack.pop_back();
-            ++part_size[id];
-            int c[3];
-            g.coords(v, c);
-            for (int axis = 0; axis < 3; ++axis)
-                for (const int step : {-1, 1}) {
-                    int d[3] = {c[0], c[1], c[2]};
-                    d[axis] += step;
-                    if (d[axis] < 0 || d[axis] >= g.n[axis]) continue;
-                    const size_t w = g.voxel(d[0], d[1], d[2]);
-                    if (inside[w] == value && part[w] == UINT32_MAX) part[w] = id, stack.push_back(w);
-                }
-        }
-    }
-    // The largest part stays (for the outside: the exterior, which holds the grid's outer layers).
-    const size_t largest = part_size.empty() ? 0 : *std::max_element(part_size.begin(), part_size.end());
-    auto small = [&](size_t n) { return n < min_voxels && n < largest; };
+    UnionFind label = label_parts(g, inside, value, /*corners=*/false);
+    std::vector<uint32_t> size(inside.size(), 0);  // by root
     for (size_t v = 0; v < inside.size(); ++v)
-        if (inside[v] == value && small(part_size[part[v]])) {
+        if ((inside[v] != 0) == (value != 0)) ++size[label.find(uint32_t(v))];
+    // The largest part stays (for the outside: the exterior, which holds the grid's outer layers).
+    const uint32_t largest = size.empty() ? 0 : *std::max_element(size.begin(), size.end());
+    auto small = [&](uint32_t n) { return n > 0 && n < min_voxels && n < largest; };
+    for (size_t v = 0; v < inside.size(); ++v)
+        if (size[v] > 0 && small(size[v])) ++parts;  // v is a root
+    for (size_t v = 0; v < inside.size(); ++v)
+        if ((inside[v] != 0) == (value != 0) && small(size[label.find(uint32_t(v))])) {
             inside[v] = value ? 0 : 1;
             ++voxels;
         }
-    for (size_t n : part_size) parts += small(n);
 }
 
 long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& inside) {
@@ -122,29 +140,9 @@ std::vector<uint8_t> fine_solid(const Grid& g, const std::vector<uint8_t>& octan
 namespace rangequad::voxel {
 
 size_t solid_part_count(const Grid& g, const std::vector<uint8_t>& inside) {
-    std::vector<uint8_t> seen(inside.size(), 0);
-    std::vector<size_t> stack;
+    UnionFind label = label_parts(g, inside, 1, /*corners=*/true);
     size_t parts = 0;
-    for (size_t v0 = 0; v0 < inside.size(); ++v0) {
-        if (!inside[v0] || seen[v0]) continue;
-        ++parts;
-        seen[v0] = 1;
-        stack.assign(1, v0);
-        while (!stack.empty()) {
-            const size_t v = stack.back();
-            stack.pop_back();
-            int c[3];
-            g.coords(v, c);
-            for (int dz = -1; dz <= 1; ++dz)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dx = -1; dx <= 1; ++dx) {
-                        const int x = c[0] + dx, y = c[1] + dy, z = c[2] + dz;
-                        if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1] || z >= g.n[2]) continue;
-                        const size_t w = g.voxel(x, y, z);
-                        if (inside[w] && !seen[w]) seen[w] = 1, stack.push_back(w);
-                    }
-        }
-    }
+    for (size_t v = 0; v < inside.size(); ++v) parts += inside[v] && label.find(uint32_t(v)) == v;
     return parts;
 }
 
