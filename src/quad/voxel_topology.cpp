@@ -71,9 +71,9 @@ long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& insid
     // Each grid point, and the edges and faces that start at it toward +x, +y, +z, belongs to the union of
     // closed cubes when one of the voxels around it is inside. Points on the grid's border touch only outer
     // voxels, which are outside.
-    auto in = [&](int i, int j, int k) {
-        return i >= 0 && j >= 0 && k >= 0 && i < g.n[0] && j < g.n[1] && k < g.n[2] && inside[g.voxel(i, j, k)] != 0;
-    };
+    // Points 1 .. n - 1 along each axis: the 8 voxels around each are all in the grid.
+    const size_t sy = size_t(g.n[0]), sz = size_t(g.n[0]) * size_t(g.n[1]);
+    const size_t offset[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
     return tbb::parallel_reduce(
         tbb::blocked_range<int>(1, g.n[2]), 0L,
         [&](const tbb::blocked_range<int>& r, long sum) {
@@ -82,9 +82,10 @@ long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& insid
                     for (int i = 1; i < g.n[0]; ++i) {
                         // The 8 voxels around point (i, j, k): bit (dx | dy << 1 | dz << 2) for voxel
                         // (i - 1 + dx, j - 1 + dy, k - 1 + dz).
+                        const size_t base = g.voxel(i - 1, j - 1, k - 1);
                         unsigned around = 0;
                         for (int o = 0; o < 8; ++o)
-                            if (in(i - 1 + (o & 1), j - 1 + ((o >> 1) & 1), k - 1 + ((o >> 2) & 1))) around |= 1u << o;
+                            if (inside[base + offset[o]]) around |= 1u << o;
                         if (!around) continue;
                         sum += 1;  // the point
                         // Edge toward +axis: the 4 voxels on the + side of the point along that axis.
