@@ -652,10 +652,10 @@ int run_mesh(const MeshArgs& a) {
         }
         if (r.method_used == MeshMethod::Voxel) {
             if (!r.fallback_reason.empty()) std::printf("fallback: %s: voxel quads instead\n", r.fallback_reason.c_str());
-            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels joining the pieces of thin parts, %zu loops of thin parts and %zu narrow holes kept (%zu and %zu voxels), %zu voxels filled to join parts touching along an edge, %zu specks dropped, %zu points split, "
+            std::printf("voxel quads: grid %d x %d x %d of %.4g, %zu faces, %zu voxels joining the pieces of thin parts, %zu loops of thin parts and %zu narrow holes kept (%zu and %zu voxels), %zu voxels growing thin tips back, %zu voxels filled to join parts touching along an edge, %zu specks dropped, %zu points split, "
                         "inside from %s, %zu vertices kept off the surface where faces crossed\n",
                         r.voxel.grid[0], r.voxel.grid[1], r.voxel.grid[2], r.voxel.voxel_size, r.voxel.faces,
-                        r.voxel.thin_voxels, r.voxel.thin_handles, r.voxel.thin_tunnels, r.voxel.handle_voxels, r.voxel.tunnel_voxels, r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
+                        r.voxel.thin_voxels, r.voxel.thin_handles, r.voxel.thin_tunnels, r.voxel.handle_voxels, r.voxel.tunnel_voxels, r.voxel.tip_voxels, r.voxel.filled_voxels, r.voxel.dropped_parts, r.voxel.split_vertices, r.voxel.inside_from_distance ? "the distance" : "the hits' parity", r.voxel.unsnapped_vertices);
             std::printf("voxel quads: %zu diagonal collapses, %zu edge rotations toward valence 4%s", r.voxel.diagonal_collapses, r.voxel.edge_rotations,
                         r.voxel.connectivity_fix_undone ? " (undone: faces crossed)" : "");
             if (a.voxel_features) std::printf(", %zu vertices on sharp edges or corners", r.voxel.feature_vertices);
