@@ -107,6 +107,10 @@ if(RANGEQUAD_BUILD_BENCHMARKS)
   target_link_libraries(rangequad_bench_voxel_quads PRIVATE rangequad_lib)
   add_executable(rangequad_diag_singularities tools/diag_singularities.cpp)
   target_link_libraries(rangequad_diag_singularities PRIVATE rangequad_lib)
+  # Reads the quad extraction's internals (src/quad/quad_internal.h) to say why its mesh has holes.
+  add_executable(rangequad_diag_extraction_holes tools/diag_extraction_holes.cpp)
+  target_include_directories(rangequad_diag_extraction_holes PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(rangequad_diag_extraction_holes PRIVATE rangequad_lib)
 endif()
 
 if(RANGEQUAD_BUILD_TESTS)

@@ -94,19 +94,6 @@ bool rotation_fixed_point(const Xform& m, FPoint& out) {
     return (nu % 2 == 0) && (nv % 2 == 0);
 }
 
-// How many axis directions leave corner k into the triangle (0 for a flipped one).
-int directions_in_corner(const std::array<FPoint, 3>& c, int k) {
-    const FPoint p = c[size_t(k)];
-    int n = 0;
-    for (int d = 0; d < 4; ++d) {
-        bool inside = true;
-        for (int e = 0; e < 3 && inside; ++e)
-            inside = orient_perturbed(c[size_t(e)], c[size_t((e + 1) % 3)], p, d, +1) > 0;
-        n += inside;
-    }
-    return n;
-}
-
 struct ImageReport {
     std::vector<ExtractionProblem> problems;
     size_t singular_fans = 0, corner_mismatches = 0;
@@ -175,8 +162,7 @@ void sanitize_image(const Atlas& atlas, const Parametrization& param, Charts& ch
         int valence = 0;
         for (const auto& [m, mc] : fan.members) valence += directions_in_corner(charts.corner[m], mc);
         const int r = what.first;
-        const bool agrees = r == 0 ? valence == 4 : r == 1 ? valence == 3 : r == 3 ? valence == 5 : (valence == 2 || valence == 6);
-        if (agrees && !what.second) continue;
+        if (valence_fits_rotation(valence, r) && !what.second) continue;
         for (const auto& member : fan.members) bad_fan[member.first] = 1;
         std::ostringstream s;
         s << "the fan holds " << valence << " directions, its rotation is " << r
@@ -390,6 +376,17 @@ void build_charts(Context& ctx) {
         }
     }
     tbb::parallel_for(size_t(0), images, [&](size_t i) { exclude_around_folds(ch, atlas, uint32_t(i), seed, excluded); });
+    // The regions set aside, untangled in place where that works (a fold is in every image that sees it).
+    std::vector<UntangleCounts> untangled(images);
+    tbb::parallel_for(size_t(0), images, [&](size_t i) { untangle_folds(ch, atlas, uint32_t(i), excluded, untangled[i]); });
+    for (const UntangleCounts& u : untangled) {
+        ch.untangled_regions += u.untangled;
+        ch.untangled_triangles += u.triangles;
+        ch.tangled_regions += u.regions - u.untangled;
+        ch.untangle.inconsistent += u.inconsistent;
+        ch.untangle.failed_orientation += u.failed_orientation;
+        ch.untangle.failed_valence += u.failed_valence;
+    }
     for (size_t t = 0; t < n; ++t) {
         ch.usable[t] = ch.active[t] && !excluded[t];
         ch.excluded += ch.active[t] && excluded[t];

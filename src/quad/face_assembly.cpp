@@ -250,7 +250,7 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
         return he[n].target == kNone ? kNone : n;
     };
     std::vector<uint8_t> visited(nh, 0);
-    std::vector<std::vector<uint32_t>> faces;
+    std::vector<std::vector<uint32_t>> faces, face_cycles;
     std::vector<uint32_t> cycle;
     for (uint32_t h0 = 0; h0 < nh; ++h0) {
         if (visited[h0] || twin[h0] == kNone) continue;
@@ -266,14 +266,16 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
         std::vector<uint32_t> f;
         for (uint32_t x : cycle) f.push_back(source[x]);
         faces.push_back(std::move(f));
+        face_cycles.push_back(cycle);
     }
 
     // Keep faces that leave the mesh manifold: distinct corners, each directed edge once.
     std::unordered_set<uint64_t> directed;
     auto key = [](uint32_t a, uint32_t b) { return (uint64_t(a) << 32) | b; };
-    std::vector<std::vector<uint32_t>> kept;
+    std::vector<std::vector<uint32_t>> kept, kept_cycles;
     size_t rejected = 0;
-    for (auto& f : faces) {
+    for (size_t fi = 0; fi < faces.size(); ++fi) {
+        auto& f = faces[fi];
         const Vec3& at = grid.points[primary[f[0]]].position;
         std::vector<uint32_t> sorted = f;
         std::sort(sorted.begin(), sorted.end());
@@ -287,6 +289,7 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
         }
         for (size_t i = 0; i < f.size(); ++i) directed.insert(key(f[i], f[(i + 1) % f.size()]));
         kept.push_back(std::move(f));
+        kept_cycles.push_back(std::move(face_cycles[fi]));
     }
 
     // Output vertices: those used, in vertex order.
@@ -299,6 +302,41 @@ void assemble_mesh(Context& ctx, const SceneSource* surface, QuadExtraction& out
             out_index[v] = uint32_t(used.size());
             used.push_back(v);
         }
+    if (ctx.diagnostics) {
+        // Why the face across each boundary edge is missing: walk its would-be cycle from the twin.
+        auto describe = [&](uint32_t h) {
+            const bool singular = grid.points[primary[source[h]]].singular;
+            std::string who = singular ? "singular vertex: " : "";
+            return who + (he[h].target == kNone ? "open_trace: " + he[h].failure : std::string("unpaired_edge"));
+        };
+        for (size_t fi = 0; fi < kept.size(); ++fi) {
+            const auto& f = kept[fi];
+            for (size_t i = 0; i < f.size(); ++i) {
+                const uint32_t a = f[i], b = f[(i + 1) % f.size()];
+                if (directed.count(key(b, a))) continue;
+                const uint32_t t0 = twin[kept_cycles[fi][i]];
+                std::string cause;
+                uint32_t h = t0;
+                for (uint32_t step = 0; step <= kMaxFaceSize + 1 && cause.empty(); ++step) {
+                    if (twin[h] == kNone) {
+                        cause = describe(h);
+                        break;
+                    }
+                    const uint32_t w = he[h].target;
+                    const uint32_t val = slot_offset[w + 1] - slot_offset[w];
+                    const uint32_t n = slot_offset[w] + (twin[h] - slot_offset[w] + val - 1) % val;
+                    if (he[n].target == kNone) {
+                        cause = describe(n);
+                        break;
+                    }
+                    h = n;
+                    if (h == t0) cause = "face_rejected (repeats a corner or an edge)";
+                }
+                if (cause.empty()) cause = "face_cycle_too_long";
+                ctx.diagnostics->boundary.push_back({out_index[a], out_index[b], cause});
+            }
+        }
+    }
     PolyMesh& mesh = out.mesh;
     mesh.positions.resize(used.size());
     const bool snap = ctx.options.snap_to_surface && surface && surface->has_distance();

@@ -68,6 +68,9 @@ struct Tracer {
     const Charts& ch;
     TraceEnd end;
     int steps = 0;
+    // Why the last hand-off found nothing (for the failure's detail).
+    size_t partners_set_aside = 0, partners_tried = 0, walks_left = 0, points_missing = 0;
+    const char* ended = "";
 
     explicit Tracer(const Context& c) : ctx(c), ch(c.charts) {}
 
@@ -77,6 +80,7 @@ struct Tracer {
             const auto& c = ch.corner[t];
             if (contains_perturbed(c, e_pt, d, -1)) {
                 if (const TrianglePoint* tp = ctx.grid.find(t, e_pt)) return finish(tp->point, t, d);
+                ended = "the target, which has no grid point there";
                 return handoff(t, e_pt, e_pt, d, true);
             }
             const int64_t w0 = across(e_pt, d);
@@ -97,6 +101,7 @@ struct Tracer {
                 continue;
             }
             // The image ends here: where does the line cross the edge?
+            ended = ne.triangle != kNone ? "set-aside triangles" : "its boundary";
             const FPoint a = c[size_t(exit)], b = c[size_t((exit + 1) % 3)];
             const i128 wa = across(a, d), wb = across(b, d), sa = along(a, d), sb = along(b, d);
             const i128 num = (i128(w0) - wa) * (sb - sa), den = wb - wa;  // den > 0
@@ -117,6 +122,7 @@ struct Tracer {
     // too, or the other image's parametrization is displaced there), the partners of t's vertex 1-ring.
     TraceEnd handoff(uint32_t t, const FPoint& x, const FPoint& e_pt, int d, bool at_target) {
         if (++end.handoffs > kMaxHandoffs) return fail("too many hand-offs between images");
+        partners_set_aside = partners_tried = walks_left = points_missing = 0;
         const uint32_t image = ctx.atlas.triangle_image[t];
         std::vector<std::pair<uint32_t, Xform>> sources{{t, Xform{}}};
         std::vector<uint32_t> tried;
@@ -127,18 +133,29 @@ struct Tracer {
             const FPoint xc = to_c.apply(x), ec = to_c.apply(e_pt);
             const int dc = (d + to_c.r) & 3;
             for_each_cross(ctx.atlas, ch, c, [&](const CrossLink& link) {
-                if (!ch.usable[link.triangle] || ctx.atlas.triangle_image[link.triangle] == image) return true;
+                if (ctx.atlas.triangle_image[link.triangle] == image) return true;
                 if (std::find(tried.begin(), tried.end(), link.triangle) != tried.end()) return true;
                 tried.push_back(link.triangle);
+                if (!ch.usable[link.triangle]) {
+                    ++partners_set_aside;
+                    return true;
+                }
+                ++partners_tried;
                 const FPoint xb = link.to_other.apply(xc), eb = link.to_other.apply(ec);
                 const int db = (dc + link.to_other.r) & 3;
                 const Located loc = locate(ch, link.triangle, xb, db, at_target ? -1 : +1, true);
-                if (loc.triangle == kNone) return true;
+                if (loc.triangle == kNone) {
+                    ++walks_left;
+                    return true;
+                }
                 const FPoint e2 = loc.from_start.apply(eb);
                 const int d2 = (db + loc.from_start.r) & 3;
                 if (at_target) {
                     const TrianglePoint* tp = ctx.grid.find(loc.triangle, e2);
-                    if (!tp) return true;
+                    if (!tp) {
+                        ++points_missing;
+                        return true;
+                    }
                     result = finish(tp->point, loc.triangle, d2);
                 } else {
                     result = run(loc.triangle, e2, d2);
@@ -152,7 +169,13 @@ struct Tracer {
             }
         }
         if (done) return result;
-        return fail(at_target ? "no image has the grid point the line reaches" : "no image continues the line");
+        end.point = kNone;
+        end.failure = std::string(at_target ? "no image has the grid point the line reaches" : "no image continues the line") +
+                      " (its image ends at " + ended + "; partners: " +
+                      std::to_string(partners_tried) + " usable, " + std::to_string(partners_set_aside) + " set aside, " +
+                      std::to_string(walks_left) + " walks left their image, " + std::to_string(points_missing) +
+                      " without the grid point)";
+        return end;
     }
 
     TraceEnd finish(uint32_t point, uint32_t t, int d) {
@@ -207,6 +230,7 @@ TraceEnd trace_from_point(const Context& ctx, uint32_t from, int dir) {
         const FPoint p = coords_in(ctx, from, inc.triangle, &rot);
         const int d = (dir + rot) & 3;
         Tracer tracer(ctx);
+        tracer.ended = "the start point";
         TraceEnd end = tracer.handoff(inc.triangle, p, p + unit_step(d), d, false);
         if (end.point != kNone) return end;
     }

@@ -94,6 +94,24 @@ inline int64_t along(const FPoint& q, int d) {
 }
 inline int64_t across(const FPoint& q, int d) { return along(q, d + 1); }
 
+// How many axis directions leave corner k into the triangle (0 for a flipped one), by the exact perturbed
+// test the tracing uses.
+inline int directions_in_corner(const std::array<FPoint, 3>& c, int k) {
+    const FPoint p = c[size_t(k)];
+    int n = 0;
+    for (int d = 0; d < 4; ++d) {
+        bool inside = true;
+        for (int e = 0; e < 3 && inside; ++e) inside = orient_perturbed(c[size_t(e)], c[size_t((e + 1) % 3)], p, d, +1) > 0;
+        n += inside;
+    }
+    return n;
+}
+// Whether a closed fan's valence (directions summed over its corners) fits the rotation its transitions
+// compose to: 4 for none, 3 / 5 for a quarter turn either way.
+inline bool valence_fits_rotation(int valence, int r) {
+    return r == 0 ? valence == 4 : r == 1 ? valence == 3 : r == 3 ? valence == 5 : (valence == 2 || valence == 6);
+}
+
 // One same-image neighbour of a triangle through a parametrization edge.
 struct SameEdge {
     uint32_t triangle = kNone;  // kNone: no neighbour with a transition (image boundary, cut without edge)
@@ -105,6 +123,12 @@ struct SameEdge {
 struct CrossLink {
     uint32_t triangle = 0;
     Xform to_other;
+};
+
+// Fold regions re-embedded by untangle_folds, and why the others were not.
+struct UntangleCounts {
+    size_t regions = 0, untangled = 0, triangles = 0;
+    size_t inconsistent = 0, failed_orientation = 0, failed_valence = 0;  // why not (per attempt for the last two)
 };
 
 // The sanitized charts of every triangle (step 1).
@@ -129,6 +153,8 @@ struct Charts {
     // rotation), so grid points there get a slot per traced direction rather than four.
     std::vector<uint8_t> singular_corner;
     size_t flipped = 0, degenerate = 0, stretched = 0, excluded = 0, singular_fans = 0;
+    size_t untangled_regions = 0, untangled_triangles = 0, tangled_regions = 0;
+    UntangleCounts untangle;
     size_t corner_mismatches = 0;    // copies of a vertex further apart than 1e-3 before sanitation
 };
 
@@ -207,6 +233,16 @@ inline uint32_t distance_key(double d) {
     return bits;
 }
 
+// For diagnosis (tools, tests): per boundary edge of the extracted mesh, why the face on its open side is
+// missing. Filled by assemble_mesh only when Context::diagnostics is set.
+struct AssemblyDiagnostics {
+    struct BoundaryEdge {
+        uint32_t a = 0, b = 0;  // output vertices; the face a -> b belongs to is there, the one of b -> a is not
+        std::string cause;
+    };
+    std::vector<BoundaryEdge> boundary;
+};
+
 struct Context {
     const Atlas& atlas;
     const Parametrization& param;
@@ -215,6 +251,7 @@ struct Context {
     GridPoints grid;
     VertexSets sets;
     std::vector<ExtractionProblem> problems;
+    AssemblyDiagnostics* diagnostics = nullptr;
 };
 
 inline Xform edge_transform(const ParamEdge& e) { return {e.translation[0], e.translation[1], uint8_t(e.rotation & 3)}; }
@@ -263,6 +300,10 @@ std::vector<std::pair<uint32_t, Xform>> ring_around(const Charts& charts, uint32
 
 // Step functions, in pipeline order.
 void build_charts(Context& ctx);
+// Part of step 1: each connected region of set-aside triangles of one image (`excluded`) re-embedded with
+// its boundary fixed (see fold_untangle.cpp); a region whose triangles all come out positive, with every
+// closed fan's valence fitting its rotation, is cleared from `excluded`. Touches only the image's triangles.
+void untangle_folds(Charts& charts, const Atlas& atlas, uint32_t image, std::vector<uint8_t>& excluded, UntangleCounts& counts);
 void find_grid_points(Context& ctx);
 void merge_grid_points(Context& ctx);
 // Applies links in order (refusing those that would put two points of one image in one vertex) and numbers
