@@ -158,7 +158,8 @@ TEST_F(QuadTorus, PerturbedParametrizationGivesTheSameMesh) {
     const Parametrization p = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
     const QuadExtraction q = extract_quads(a, p, source_);
     expect_torus_grid(q, torus_, *source_, true, 0.15);
-    EXPECT_GE(q.stats.set_aside_triangles, 2u);
+    // Set aside, then untangled in place (a single moved vertex inside its image is easily re-embedded).
+    EXPECT_GE(q.stats.set_aside_triangles + q.stats.untangled_triangles, 2u);
     EXPECT_EQ(flipped + degenerate, 2u);
 }
 
@@ -195,6 +196,40 @@ TEST_F(QuadTorus, GarbageInOneImageIsSetAside) {
     const QuadExtraction q = extract_quads(a, p, source_);
     expect_torus_grid(q, torus_, *source_, true);
     EXPECT_GE(q.stats.set_aside_triangles, img.triangle_count / 2);
+}
+
+// A fold of the map itself, so in every image that sees the spot (as the solver's folds are): u is pushed
+// back towards u0 near (u0, v0), u' = u - k w (u - u0) with w a Gaussian bump, so du'/du = 1 - k < 0 at
+// the centre and a few triangles of each image there are flipped. No image is free of the fold, so leaving
+// it to other images would leave a hole; untangled in place, the mesh is the whole closed torus.
+TEST_F(QuadTorus, FoldInEveryImageIsUntangled) {
+    const Atlas& a = *atlas_;
+    std::vector<std::array<V2, 3>> uv = torus_.corners(a);
+    const V2 centre(5.43, 2.61);
+    const double k = 2.0, sigma = 0.5;
+    size_t flipped = 0;
+    for (auto& tri : uv) {
+        for (V2& q : tri) {
+            V2 d = q - centre;  // to the nearest copy of the centre
+            d.x() -= torus_.n1 * std::round(d.x() / torus_.n1);
+            d.y() -= torus_.n2 * std::round(d.y() / torus_.n2);
+            q.x() -= k * std::exp(-d.squaredNorm() / (sigma * sigma)) * d.x();
+        }
+        const V2 e1 = tri[1] - tri[0], e2 = tri[2] - tri[0];
+        flipped += e1.x() * e2.y() - e1.y() * e2.x() < 0.0;
+    }
+    ASSERT_GT(flipped, 4u);  // the fold is there, in more than one image
+    const Parametrization p = make_param(a, uv, std::vector<int>(a.triangle_count(), 0), translation_only, quad_size());
+    const QuadExtraction q = extract_quads(a, p, source_);
+    const MeshCheck c = check_mesh(q.mesh);
+    EXPECT_TRUE(c.closed_manifold()) << summary(q) << " boundary " << c.boundary_edges;
+    EXPECT_EQ(c.euler, 0);  // genus 1
+    EXPECT_EQ(c.components, 1u);
+    EXPECT_EQ(c.non_quads, 0u);
+    // The untangled map covers the same parametric area, so it holds the same integer points: the grid.
+    EXPECT_EQ(c.faces, size_t(torus_.n1) * size_t(torus_.n2));
+    EXPECT_GT(q.stats.untangled_regions, 1u);
+    EXPECT_GT(c.signed_volume, 0.0);
 }
 
 // The parametrization without any cross-image edge over a quarter of the torus: the copies of a vertex

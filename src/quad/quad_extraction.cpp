@@ -63,6 +63,9 @@ QuadExtraction extract_quads(const Atlas& atlas, const Parametrization& param, c
     out.problems = capped(std::move(ctx.problems));
     out.stats.singular_vertices = ctx.charts.singular_fans;
     out.stats.set_aside_triangles = ctx.charts.excluded;
+    out.stats.untangled_triangles = ctx.charts.untangled_triangles;
+    out.stats.untangled_regions = ctx.charts.untangled_regions;
+    out.stats.tangled_regions = ctx.charts.tangled_regions;
     out.stats.merge_links = ctx.sets.links;
     out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;

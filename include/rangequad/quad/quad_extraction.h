@@ -12,9 +12,12 @@
 //    Transitions (quarter turns plus integer translations) are then exact, and every topological decision
 //    below is an exact integer orientation test. Flipped and degenerate triangles, triangles stretched far
 //    beyond any parametrization's distortion (garbage), and fans whose valence disagrees with their rotation
-//    are set aside with the triangles around them that cover the same parametric area: the surface there is
-//    taken from the other images that see it (with 26 views every point is in several), rather than
-//    untangled inside one image (QEx traces through fold-overs; with redundant images we need not).
+//    are set aside with the triangles around them that cover the same parametric area. A fold of the global
+//    parametrization is in every image that sees the spot, so each such region is then untangled inside its
+//    image where that can be done exactly (its inner vertices re-embedded with its boundary fixed, Tutte's
+//    way; every triangle positive and every fan's valence right afterwards; fold_untangle.cpp); the regions
+//    that cannot be (a cone inside, a fold reaching the image's boundary) stay set aside and the surface
+//    there is taken from the other images that see it (QEx traces through fold-overs instead).
 // 2. Grid points: the integer points of each remaining triangle, one per image for a point on a shared edge
 //    (the smaller triangle makes it) or a vertex (the fan's smallest triangle).
 // 3. Vertices: grid points of different images are one vertex when a cross-image edge maps one's integer
@@ -96,6 +99,8 @@ struct QuadExtractionStats {
     size_t nonmanifold_vertices = 0;
     size_t singular_vertices = 0;   // closed fans with a non-zero rotation, over all images
     size_t set_aside_triangles = 0; // flipped, degenerate, or near a fold (left to other images)
+    size_t untangled_triangles = 0; // of the triangles near folds, those untangled in place (not set aside)
+    size_t untangled_regions = 0, tangled_regions = 0;  // fold regions untangled, and those that stay set aside
     size_t merge_links = 0;         // cross-image identifications applied
     size_t repair_merges = 0;       // of those, found by tracing (a line and the line back end at different points)
     size_t completed_edges = 0;     // edges traced one way only (the other way ended nowhere)
