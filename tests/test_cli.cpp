@@ -276,6 +276,21 @@ TEST_F(Cli, MeshByVoxelQuadsIsValidAndSaysSo) {
     EXPECT_GT(j["quads"].get<double>(), 0.5 * 600);
     EXPECT_LT(j["quads"].get<double>(), 1.6 * 600);
     EXPECT_EQ(run("check " + path("t.obj")).code, 0);
+    // The topology check ran and agreed (a torus is well above the voxels' size); --topology-refinement 1
+    // keeps the check without refining, below 1 is refused.
+    EXPECT_TRUE(j["voxel"]["topology_checked"].get<bool>());
+    EXPECT_TRUE(j["voxel"]["topology_matched"].get<bool>());
+    EXPECT_EQ(j["voxel"]["solid_euler_characteristic"].get<long>(), 0);  // a solid torus
+    EXPECT_EQ(j["voxel"]["solid_parts"].get<long>(), 1);
+    const CliRun kept = run("mesh " + path("torus.json") + " --method voxel --quads 600 --topology-refinement 1 -o " +
+                            path("t1.obj") + " --stats " + path("t1.json"));
+    ASSERT_EQ(kept.code, 0) << kept.out << kept.err;
+    const nlohmann::json k = nlohmann::json::parse(std::ifstream(path("t1.json")));
+    EXPECT_TRUE(k["voxel"]["topology_checked"].get<bool>());
+    EXPECT_EQ(k["voxel"]["topology_refinements"].get<long>(), 0);
+    EXPECT_EQ(k["voxel"]["voxel_size"].get<double>(), k["voxel"]["requested_voxel_size"].get<double>());
+    EXPECT_EQ(run("mesh " + path("torus.json") + " --method voxel --topology-refinement 0.5 -o " + path("t2.obj")).code, 2);
+    EXPECT_FALSE(fs::exists(path("t2.obj")));
     // A picture of it: a PNG of three 120 px views side by side.
     ASSERT_EQ(run("preview " + path("t.obj") + " --tile 120 -o " + path("t.png")).code, 0);
     std::ifstream png(path("t.png"), std::ios::binary);

@@ -195,7 +195,7 @@ TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
                                             make_transform(make_sphere(0.5), translation(Vec3(1, 0, 0))),
                                             make_capsule(Vec3(-1, 0, 0), Vec3(1, 0, 0), 0.045)});
     VoxelQuadOptions cut;
-    cut.max_topology_refinement = 1.0;  // which would find the two parts at a finer grid
+    cut.max_topology_refinement = 0.0;  // which would find the two parts at a finer grid
     cut.join_thin_parts = false;
     cut.keep_thin_handles = false;  // which would join them too (a chain between two parts lowers the Euler characteristic)
     EXPECT_EQ(mesh_of(dumbbell, cut, st).components.size(), 2u);  // the rod is lost between the centres
@@ -213,7 +213,7 @@ TEST(VoxelQuads, ThinPartsStayJoinedAndTinyBubblesAreFilled) {
     // A ball with a cavity holding one voxel centre (at 0.05, 0.05, 0.05): a bubble, filled.
     const SdfNodePtr bubble = make_difference({make_sphere(1.0), make_transform(make_sphere(0.07), translation(Vec3(0.05, 0.05, 0.05)))});
     VoxelQuadOptions keep;
-    keep.max_topology_refinement = 1.0;
+    keep.max_topology_refinement = 0.0;
     keep.min_part_voxels = 0;
     EXPECT_EQ(mesh_of(bubble, keep, st).components.size(), 2u);
     const MeshReport filled = mesh_of(bubble, VoxelQuadOptions{}, st);
@@ -234,7 +234,7 @@ TEST(VoxelQuads, BarsAndHolesThinnerThanAVoxelKeepTheirLoops) {
         VoxelQuadOptions o;
         o.voxel_size = 0.1;
         o.keep_thin_handles = keep;
-        o.max_topology_refinement = 1.0;  // this step alone
+        o.max_topology_refinement = 0.0;  // this step alone
         return check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
     };
     std::vector<SdfNodePtr> ladder_parts = {make_transform(make_box(Vec3(2.0, 0.3, 0.3)), translation(Vec3(0, 0.6, 0))),
@@ -398,7 +398,7 @@ TEST(VoxelQuads, FusedPartsAreSeparatedByRefiningTheVoxelsUntilTheTopologyAgrees
     ASSERT_NEAR(src.bounds().min().x(), -r, 1e-4);  // the alignment above has 5e-3 to spare
     VoxelQuadOptions o;
     o.voxel_size = 0.1;
-    o.max_topology_refinement = 1.0;
+    o.max_topology_refinement = 0.0;
     VoxelQuadStats st;
     const MeshReport fused = check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
     EXPECT_EQ(genera(fused), std::vector<int>{0});  // one part
@@ -420,7 +420,7 @@ TEST(VoxelQuads, FusedPartsAreSeparatedByRefiningTheVoxelsUntilTheTopologyAgrees
     EXPECT_LT(worst, 1e-3 * o.voxel_size);
 
     // With no room to refine, the requested size stays and the stats say the topology was not matched.
-    o.max_topology_refinement = 1.2;
+    o.max_topology_refinement = 1.0;  // the check alone
     const MeshReport kept = check_mesh(voxel_quad_mesh(RangeImageSet{}, &src, o, &st));
     EXPECT_EQ(genera(kept), std::vector<int>{0});
     EXPECT_TRUE(st.topology_checked);

@@ -145,6 +145,7 @@ struct MeshArgs {
     size_t max_param_samples = kDefaultMaxParamSamples;
     bool no_repair = false;
     bool voxel_features = false;
+    double topology_refinement = VoxelQuadOptions{}.max_topology_refinement;
     double min_coverage = PipelineOptions{}.min_open_coverage;
 };
 
@@ -633,6 +634,7 @@ int run_mesh(const MeshArgs& a) {
     }
     if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
     o.voxel.keep_features = a.voxel_features;
+    o.voxel.max_topology_refinement = a.topology_refinement;
     if (render.skipped) o.param.quad_size = render.quad_size;  // the voxel size needs it: no images to measure
     QuadMeshResult r = mesh_quads(set, source.get(), o, render.skipped ? MeshMethod::Voxel : method);
     if (render.skipped && method == MeshMethod::Auto)
@@ -673,7 +675,7 @@ int run_mesh(const MeshArgs& a) {
                              "thinner than the quads may have lost or gained loops or parts; ask for more quads (--quads) "
                              "to keep them\n",
                              r.voxel.solid_parts, r.voxel.solid_euler_characteristic, r.voxel.fine_solid_parts,
-                             r.voxel.fine_solid_euler_characteristic, VoxelQuadOptions{}.max_topology_refinement);
+                             r.voxel.fine_solid_euler_characteristic, a.topology_refinement);
         }
         std::printf("quads: %zu faces by %s, %zu vertices, %zu irregular vertices, %zu boundary loops; %.1f%% of corners in [70, 110] deg\n",
                     rep.faces, r.method_used == MeshMethod::Voxel ? "voxel quads" : "the parametrization", rep.vertices,
@@ -1121,6 +1123,11 @@ int main(int argc, char** argv) {
     mesh->add_flag("--voxel-features", ma.voxel_features,
                    "voxel quads: put vertices beside sharp edges and corners onto them (CAD parts: closer to the "
                    "surface, somewhat worse corners along the edges; slower on mesh inputs)");
+    mesh->add_option("--topology-refinement", ma.topology_refinement,
+                     "voxel quads: where the voxel solid's topology differs from its sampling at twice the resolution, "
+                     "refine the voxels up to this many times the quads (default 8; 1: never, keeping the count asked "
+                     "for, with a warning when the topology may be wrong)")
+        ->check(CLI::Range(1.0, 64.0));
     mesh->add_option("--max-param-samples", ma.max_param_samples,
                      "auto: above this many range-image samples, skip the parametrization (minutes of solve) for voxel "
                      "quads (default " + std::to_string(kDefaultMaxParamSamples) + "; 0: no limit); without --resolution, auto "

@@ -399,7 +399,7 @@ VoxelSolid build_voxel_solid(const RangeImageSet& images, const SceneSource* sur
         for (int j = 0; j < g.n[1]; ++j)
             for (int i = 0; i < g.n[0]; ++i)
                 if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1) inside[g.voxel(i, j, k)] = 0;
-    if (from_distance && (options.join_thin_parts || options.keep_thin_handles || options.grow_thin_tips || options.max_topology_refinement > 1.0)) {
+    if (from_distance && (options.join_thin_parts || options.keep_thin_handles || options.grow_thin_tips || options.max_topology_refinement >= 1.0)) {
         solid.octants = voxel::octant_masks(g, *surface, inside, distance);
         const std::vector<uint8_t>& octants = solid.octants;
         if (options.join_thin_parts) st.thin_voxels = voxel::join_thin_parts(g, octants, inside, distance);
@@ -602,7 +602,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     // tried whose solid has that value is used (the requested one if it had it). Without such a value the
     // requested size stays, and the stats say the topology was not matched.
     st = first;
-    if (options.max_topology_refinement > 1.0 && from_distance) {
+    if (options.max_topology_refinement >= 1.0 && from_distance) {
         const Box3 box = surface->bounds();
         auto fits = [&](double size) {
             for (int a = 0; a < 3; ++a)

@@ -99,10 +99,11 @@ struct VoxelQuadOptions {
     int min_part_voxels = 8;
     // Up to this many times the faces of voxel_size, the grid is refined (voxels 0.87 x smaller each time)
     // while the voxel solid's Euler characteristic or number of parts differs from that of the solid its
-    // octant samples show at twice the resolution (specks and bubbles of the same volume dropped from both): features thinner than
-    // the quads (a skull's bones, an arm close to a body) lose or gain loops that more quads keep. If no size
-    // within the bound agrees, voxel_size is kept and VoxelQuadStats::topology_matched says so. 1 or less:
-    // no check. Needs a source with a distance; skipped when the finer solid would exceed 2^26 voxels.
+    // octant samples show at twice the resolution (specks and bubbles of the same volume dropped from both):
+    // features thinner than the quads (a skull's bones, an arm close to a body) lose or gain loops that more
+    // quads keep. If no size within the bound agrees, voxel_size is kept and
+    // VoxelQuadStats::topology_matched says so. 1: the check alone (no refinement); below 1: no check. Needs
+    // a source with a distance; skipped when the finer solid would exceed 2^26 voxels.
     double max_topology_refinement = 8.0;
     // Refuse grids with more voxels along an axis than this (InputError), rather than exhaust memory.
     int max_voxels_per_axis = 1024;
