@@ -105,6 +105,13 @@ TEST(VoxelQuads, CubesTouchingAtACornerStayTwoManifoldSolids) {
     EXPECT_EQ(r.non_manifold_vertices, 0u);
     EXPECT_EQ(genera(r), (std::vector<int>{0, 0}));
     EXPECT_EQ(m.face_count(), 2u * 6u * 16u);
+    // The topology check counts the solid as the mesh makes it: two parts (two balls, Euler characteristic
+    // 1 + 1), not the one piece the closed cubes make through their shared corner; its finer sampling meets
+    // at a corner the same way, so they agree at the size asked for.
+    EXPECT_TRUE(st.topology_checked && st.topology_matched);
+    EXPECT_EQ(st.topology_refinements, 0u);
+    EXPECT_EQ(st.solid_parts, 2u);
+    EXPECT_EQ(st.solid_euler_characteristic, 2);
 }
 
 // Without a distance, the inside test is the parity of the range images' hits; positions stay where the

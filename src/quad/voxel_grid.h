@@ -64,12 +64,13 @@ size_t grow_thin_tips(const Grid& g, const std::vector<uint8_t>& octants, std::v
 void drop_small_parts(const Grid& g, std::vector<uint8_t>& inside, uint8_t value, size_t min_voxels, size_t& parts,
                       size_t& voxels);
 
-// Euler characteristic of the union of the inside voxels as closed cubes (points - edges + faces - cubes):
-// for a solid whose boundary is a closed surface, half the surface's (1 - genus per part, +1 per cavity).
+// Euler characteristic of the union of the inside voxels as closed cubes (points - edges + faces - cubes),
+// with a point where two voxels meet at a corner only counted twice, as the mesh splits it: for a solid whose
+// boundary is a closed surface, half the surface's (1 - genus per part, +1 per cavity).
 long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& inside);
 
-// Parts of the union of the inside voxels as closed cubes (26-connected: cubes meeting in an edge or a corner
-// are one part, as the mesh's filling of edge contacts makes them).
+// Parts of the inside voxels as the mesh makes them: cubes meeting in a face or an edge are one part (the
+// mesh fills edge contacts), cubes meeting at a corner only are two (the mesh splits the point).
 size_t solid_part_count(const Grid& g, const std::vector<uint8_t>& inside);
 
 // The grid at twice the resolution (same origin, half the spacing), and the solid its octant samples show.

@@ -1,6 +1,7 @@
 // The voxel solid's topology: small parts, the Euler characteristic, and the solid at twice the resolution
 // (voxel_grid.h).
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <vector>
 
@@ -15,10 +16,10 @@ namespace rangequad::voxel {
 namespace {
 
 // Labels the connected parts of the voxels equal to `value` in one pass over the grid (each voxel joined to
-// its already visited neighbours: the face neighbours at -x, -y, -z, or with `corners` all 13 of the 26 that
-// come before it), so the memory is walked in order rather than by a flood fill's jumps. The sets' roots
-// are the parts.
-UnionFind label_parts(const Grid& g, const std::vector<uint8_t>& inside, uint8_t value, bool corners) {
+// its already visited neighbours: the face neighbours at -x, -y, -z, or with `edges` the 9 of its 18 face
+// and edge neighbours that come before it), so the memory is walked in order rather than by a flood fill's
+// jumps. The sets' roots are the parts.
+UnionFind label_parts(const Grid& g, const std::vector<uint8_t>& inside, uint8_t value, bool edges) {
     UnionFind parts(inside.size());
     const size_t sx = 1, sy = size_t(g.n[0]), sz = size_t(g.n[0]) * size_t(g.n[1]);
     auto same = [&](size_t v) { return (inside[v] != 0) == (value != 0); };
@@ -27,7 +28,7 @@ UnionFind label_parts(const Grid& g, const std::vector<uint8_t>& inside, uint8_t
             for (int i = 0; i < g.n[0]; ++i) {
                 const size_t v = g.voxel(i, j, k);
                 if (!same(v)) continue;
-                if (!corners) {
+                if (!edges) {
                     if (i > 0 && same(v - sx)) parts.unite(uint32_t(v), uint32_t(v - sx));
                     if (j > 0 && same(v - sy)) parts.unite(uint32_t(v), uint32_t(v - sy));
                     if (k > 0 && same(v - sz)) parts.unite(uint32_t(v), uint32_t(v - sz));
@@ -36,8 +37,9 @@ UnionFind label_parts(const Grid& g, const std::vector<uint8_t>& inside, uint8_t
                 for (int dz = -1; dz <= 0; ++dz)
                     for (int dy = -1; dy <= 1; ++dy)
                         for (int dx = -1; dx <= 1; ++dx) {
-                            // The 13 neighbours before v in voxel order.
+                            // The face and edge neighbours before v in voxel order.
                             if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
+                            if (std::abs(dx) + std::abs(dy) + std::abs(dz) == 3) continue;
                             const int x = i + dx, y = j + dy, z = k + dz;
                             if (x < 0 || y < 0 || z < 0 || x >= g.n[0] || y >= g.n[1]) continue;
                             const size_t w = g.voxel(x, y, z);
@@ -51,7 +53,7 @@ UnionFind label_parts(const Grid& g, const std::vector<uint8_t>& inside, uint8_t
 
 void drop_small_parts(const Grid& g, std::vector<uint8_t>& inside, uint8_t value, size_t min_voxels, size_t& parts,
                       size_t& voxels) {
-    UnionFind label = label_parts(g, inside, value, /*corners=*/false);
+    UnionFind label = label_parts(g, inside, value, /*edges=*/false);
     std::vector<uint32_t> size(inside.size(), 0);  // by root
     for (size_t v = 0; v < inside.size(); ++v)
         if ((inside[v] != 0) == (value != 0)) ++size[label.find(uint32_t(v))];
@@ -87,7 +89,11 @@ long solid_euler_characteristic(const Grid& g, const std::vector<uint8_t>& insid
                         for (int o = 0; o < 8; ++o)
                             if (inside[base + offset[o]]) around |= 1u << o;
                         if (!around) continue;
-                        sum += 1;  // the point
+                        // Two voxels meeting at this point only (opposite corners of the block) are one piece of
+                        // the union of closed cubes, but the mesh gives the point a vertex for each: counted as
+                        // the mesh will have it.
+                        const bool pinch = around == 0x81 || around == 0x42 || around == 0x24 || around == 0x18;
+                        sum += pinch ? 2 : 1;  // the point
                         // Edge toward +axis: the 4 voxels on the + side of the point along that axis.
                         for (int axis = 0; axis < 3; ++axis) {
                             unsigned edge = 0;
@@ -141,7 +147,7 @@ std::vector<uint8_t> fine_solid(const Grid& g, const std::vector<uint8_t>& octan
 namespace rangequad::voxel {
 
 size_t solid_part_count(const Grid& g, const std::vector<uint8_t>& inside) {
-    UnionFind label = label_parts(g, inside, 1, /*corners=*/true);
+    UnionFind label = label_parts(g, inside, 1, /*edges=*/true);
     size_t parts = 0;
     for (size_t v = 0; v < inside.size(); ++v) parts += inside[v] && label.find(uint32_t(v)) == v;
     return parts;
