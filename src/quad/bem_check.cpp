@@ -19,7 +19,6 @@ namespace rangequad {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Capacitance of the unit cube in units of 4 pi epsilon_0 (Hwang, Mascagni, Won 2010: 0.66067813).
 constexpr double kUnitCubeCapacitance = 0.66067813;
 
@@ -208,8 +207,7 @@ void element_quality(const PolyMesh& mesh, BemReport& out) {
             const Vec3 a = mesh.positions[c[(k + n - 1) % n]] - p, b = mesh.positions[c[(k + 1) % n]] - p;
             shortest = std::min(shortest, b.norm());
             longest = std::max(longest, b.norm());
-            const double denom = a.norm() * b.norm();
-            const double angle = denom > 0 ? std::acos(std::clamp(a.dot(b) / denom, -1.0, 1.0)) * 180 / kPi : 0.0;
+            const double angle = vector_angle_deg(a, b);
             amin = std::min(amin, angle), amax = std::max(amax, angle);
         }
         aspect.push_back(shortest > 0 ? longest / shortest : std::numeric_limits<double>::infinity());

@@ -422,9 +422,8 @@ MeshReport check_mesh(const PolyMesh& mesh, const MeshCheckOptions& options) {
             const uint32_t* c = mesh.face(f);
             for (int k = 0; k < 4; ++k) {
                 const Vec3 a = pos[c[(k + 3) % 4]] - pos[c[k]], b = pos[c[(k + 1) % 4]] - pos[c[k]];
-                const double na = a.norm(), nb = b.norm();
-                if (na == 0 || nb == 0) continue;
-                const double deg = std::acos(std::clamp(a.dot(b) / (na * nb), -1.0, 1.0)) * 180.0 / kPi;
+                if (a.norm() == 0 || b.norm() == 0) continue;  // a degenerate corner has no angle
+                const double deg = vector_angle_deg(a, b);
                 angles.push_back(deg);
                 good += deg >= options.good_angle_min_deg && deg <= options.good_angle_max_deg;
             }

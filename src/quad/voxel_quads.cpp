@@ -344,6 +344,9 @@ bool place_along_surface(PolyMesh& mesh, const std::vector<Vec3>& nets, const st
     return clean;
 }
 
+// Voxels along an axis for an extent of the bounds: the extent plus two voxels of outside each side.
+double voxels_along(double extent, double h) { return std::ceil(extent / h) + 4.0; }
+
 // The voxel solid: inside / outside at the voxel centres of a grid of spacing h, with the octant samples where
 // they were taken, after the steps that fix its topology (thin parts, loops, edge contacts, specks, bubbles).
 struct VoxelSolid {
@@ -365,7 +368,7 @@ VoxelSolid build_voxel_solid(const RangeImageSet& images, const SceneSource* sur
     st.voxel_size = g.h;
     g.origin = bounds.min() - Vec3::Constant(2.0 * g.h);
     for (int a = 0; a < 3; ++a) {
-        const double cells = std::ceil(bounds.sizes()[a] / g.h) + 4.0;
+        const double cells = voxels_along(bounds.sizes()[a], g.h);
         if (cells > double(options.max_voxels_per_axis))
             throw InputError("voxel quads: " + std::to_string(long(cells)) + " voxels along an axis (voxel size " +
                              std::to_string(g.h) + "), above the limit of " + std::to_string(options.max_voxels_per_axis) +
@@ -471,11 +474,11 @@ SolidTopology solid_topology(const Grid& g, const std::vector<uint8_t>& inside) 
 }
 
 // The solid at twice the resolution (its octant samples), with its specks and bubbles dropped as the voxel
-// solid's are (the same volume), and its topology; nullopt when it would exceed max_voxels.
-std::optional<SolidTopology> fine_solid_topology(const VoxelSolid& solid, const VoxelQuadOptions& options, size_t max_voxels) {
+// solid's are (the same volume), and its topology; nullopt when it would exceed kMaxFineVoxels.
+std::optional<SolidTopology> fine_solid_topology(const VoxelSolid& solid, const VoxelQuadOptions& options) {
     if (solid.octants.empty()) return std::nullopt;
     const Grid fine = voxel::fine_grid(solid.g);
-    if (fine.voxel_count() > max_voxels) return std::nullopt;
+    if (fine.voxel_count() > kMaxFineVoxels) return std::nullopt;
     std::vector<uint8_t> inside = voxel::fine_solid(solid.g, solid.octants);
     if (options.min_part_voxels > 1) {
         size_t parts = 0, voxels = 0;
@@ -483,6 +486,75 @@ std::optional<SolidTopology> fine_solid_topology(const VoxelSolid& solid, const 
         voxel::drop_small_parts(fine, inside, 0, 8 * size_t(options.min_part_voxels), parts, voxels);
     }
     return solid_topology(fine, inside);
+}
+
+// What the topology check found: whether it ran, whether a value agreed, the smaller sizes probed, the
+// topology of the solid used and the agreed one (else the first try's finer sampling).
+struct TopologyCheck {
+    bool checked = false, matched = false;
+    size_t refinements = 0;
+    SolidTopology used, fine;
+};
+
+// Where the voxel solid's topology (Euler characteristic and parts) differs from that of its octant samples
+// (the solid at twice the resolution), features thinner than a voxel were lost, merged or cut in ways the
+// steps of build_voxel_solid could not mend, or the finer sampling itself is wrong (it perforates walls
+// thinner than its spacing). So smaller voxels are tried until two sizes in a row agree with their own finer
+// sampling on one value, up to max_topology_refinement times the faces (one more size may be probed to
+// confirm); then the largest size tried whose solid has that value is used (the requested one if it had it):
+// h, solid and its build's stats are replaced by that size's. Without such a value they stay.
+TopologyCheck refine_for_topology(const RangeImageSet& images, const SceneSource& surface, const HitParity& parity,
+                                  const VoxelQuadOptions& options, const VoxelQuadStats& pristine, double& h,
+                                  VoxelSolid& solid, VoxelQuadStats& stats) {
+    const Box3 box = surface.bounds();
+    auto fits = [&](double size) {
+        for (int a = 0; a < 3; ++a)
+            if (voxels_along(box.sizes()[a], size) > double(options.max_voxels_per_axis)) return false;
+        return true;
+    };
+    struct Try {
+        double h;
+        SolidTopology coarse;
+        std::optional<SolidTopology> fine;
+        bool agrees() const { return fine && *fine == coarse; }
+    };
+    std::vector<Try> tries = {{h, solid_topology(solid.g, solid.inside), fine_solid_topology(solid, options)}};
+    std::optional<SolidTopology> agreed;
+    if (tries[0].agrees()) agreed = tries[0].coarse;
+    VoxelSolid last;
+    VoxelQuadStats last_stats;
+    for (double next = h; tries[0].fine && !agreed;) {
+        next *= kTopologyRefinementStep;
+        const bool confirming = tries.back().agrees();
+        const double faces = options.voxel_size * options.voxel_size / (next * next);
+        if ((!confirming && faces > options.max_topology_refinement) || !fits(next)) break;
+        last_stats = pristine;
+        last = build_voxel_solid(images, &surface, parity, next, options, last_stats);
+        tries.push_back({next, solid_topology(last.g, last.inside), fine_solid_topology(last, options)});
+        const Try& previous = tries[tries.size() - 2];
+        if (tries.back().agrees() && previous.agrees() && previous.coarse == tries.back().coarse) agreed = previous.coarse;
+        if (!tries.back().fine) break;
+    }
+    size_t chosen = 0;
+    if (agreed) {
+        while (tries[chosen].coarse != *agreed) ++chosen;
+        if (chosen > 0) {
+            h = tries[chosen].h;
+            if (chosen + 1 == tries.size()) {
+                solid = std::move(last), stats = last_stats;
+            } else {
+                stats = pristine;
+                solid = build_voxel_solid(images, &surface, parity, h, options, stats);
+            }
+        }
+    }
+    TopologyCheck out;
+    out.checked = tries[0].fine.has_value();
+    out.matched = agreed.has_value();
+    out.refinements = tries.size() - 1;
+    out.used = tries[chosen].coarse;
+    out.fine = agreed ? *agreed : tries[0].fine.value_or(tries[0].coarse);
+    return out;
 }
 
 // A few corners per mesh come out nearly flat or folded shut (2-10 degrees: where the relaxation and the moves
@@ -499,10 +571,7 @@ size_t improve_worst_corners(PolyMesh& mesh, const SceneSource* surface, double 
     auto corner = [&](const std::vector<Vec3>& p, size_t f, uint32_t c) {
         const uint32_t n = mesh.face_size(f);
         const uint32_t* q = mesh.face(f);
-        const Vec3 a = p[q[(c + n - 1) % n]] - p[q[c]], b = p[q[(c + 1) % n]] - p[q[c]];
-        const double la = a.norm(), lb = b.norm();
-        if (!(la > 0.0 && lb > 0.0)) return 0.0;
-        return std::acos(std::clamp(a.dot(b) / (la * lb), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+        return vector_angle_deg(p[q[(c + n - 1) % n]] - p[q[c]], p[q[(c + 1) % n]] - p[q[c]]);
     };
     // How far the worst corner of v's quads is from flat or shut (90 at best).
     auto worst_around = [&](const std::vector<Vec3>& p, uint32_t v) {
@@ -555,6 +624,7 @@ size_t improve_worst_corners(PolyMesh& mesh, const SceneSource* surface, double 
         }
         if (!any) break;
     }
+    if (std::find(moved.begin(), moved.end(), uint8_t(1)) == moved.end()) return 0;
     // Nothing may cross that did not: faces of moved vertices that cross get all their vertices back.
     for (int round = 0; round < 4; ++round) {
         bool reverted = false;
@@ -591,73 +661,19 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
 
     double h = options.voxel_size;
     const VoxelQuadStats pristine = st;  // the stats before any solid is built (the counts add up per build)
-    VoxelQuadStats first = st;
+    VoxelQuadStats first = pristine;
     VoxelSolid solid = build_voxel_solid(images, surface, parity, h, options, first);
 
-    // Where the voxel solid's Euler characteristic differs from that of its octant samples (the solid at twice
-    // the resolution), features thinner than a voxel were lost, merged or cut in ways the steps above could not
-    // mend, or the finer sampling itself is wrong (it perforates walls thinner than its spacing). So smaller
-    // voxels are tried until two sizes in a row agree with their own finer sampling on one value, up to
-    // max_topology_refinement times the faces (one more size may be probed to confirm); then the largest size
-    // tried whose solid has that value is used (the requested one if it had it). Without such a value the
-    // requested size stays, and the stats say the topology was not matched.
     st = first;
     if (options.max_topology_refinement >= 1.0 && from_distance) {
-        const Box3 box = surface->bounds();
-        auto fits = [&](double size) {
-            for (int a = 0; a < 3; ++a)
-                if (std::ceil(box.sizes()[a] / size) + 4.0 > double(options.max_voxels_per_axis)) return false;
-            return true;
-        };
-        struct Try {
-            double h;
-            SolidTopology coarse;
-            std::optional<SolidTopology> fine;
-            bool agrees() const { return fine && *fine == coarse; }
-        };
-        std::vector<Try> tries = {{h, solid_topology(solid.g, solid.inside), fine_solid_topology(solid, options, kMaxFineVoxels)}};
-        std::optional<SolidTopology> agreed;
-        if (tries[0].agrees()) agreed = tries[0].coarse;
-        VoxelSolid last;
-        VoxelQuadStats last_stats;
-        for (double next = h; tries[0].fine && !agreed;) {
-            next *= kTopologyRefinementStep;
-            const bool confirming = tries.back().agrees();
-            const double faces = options.voxel_size * options.voxel_size / (next * next);
-            if ((!confirming && faces > options.max_topology_refinement) || !fits(next)) break;
-            last_stats = pristine;
-            last = build_voxel_solid(images, surface, parity, next, options, last_stats);
-            tries.push_back({next, solid_topology(last.g, last.inside), fine_solid_topology(last, options, kMaxFineVoxels)});
-            const Try& previous = tries[tries.size() - 2];
-            if (tries.back().agrees() && previous.agrees() && previous.coarse == tries.back().coarse) agreed = previous.coarse;
-            if (!tries.back().fine) break;
-        }
-        st.topology_checked = tries[0].fine.has_value();
-        st.topology_refinements = tries.size() - 1;
-        size_t chosen = 0;
-        if (agreed) {
-            while (tries[chosen].coarse != *agreed) ++chosen;
-            if (chosen > 0) {
-                h = tries[chosen].h;
-                if (chosen + 1 == tries.size()) {
-                    solid = std::move(last), first = last_stats;
-                } else {
-                    first = pristine;
-                    solid = build_voxel_solid(images, surface, parity, h, options, first);
-                }
-            }
-        }
-        const size_t refinements = st.topology_refinements;
-        const bool checked = st.topology_checked;
-        st = first;
-        st.topology_checked = checked;
-        st.topology_refinements = refinements;
-        st.topology_matched = agreed.has_value();
-        const SolidTopology fine = agreed ? *agreed : tries[0].fine.value_or(tries[0].coarse);
-        st.solid_euler_characteristic = tries[chosen].coarse.euler;
-        st.solid_parts = tries[chosen].coarse.parts;
-        st.fine_solid_euler_characteristic = fine.euler;
-        st.fine_solid_parts = fine.parts;
+        const TopologyCheck check = refine_for_topology(images, *surface, parity, options, pristine, h, solid, st);
+        st.topology_checked = check.checked;
+        st.topology_matched = check.matched;
+        st.topology_refinements = check.refinements;
+        st.solid_euler_characteristic = check.used.euler;
+        st.solid_parts = check.used.parts;
+        st.fine_solid_euler_characteristic = check.fine.euler;
+        st.fine_solid_parts = check.fine.parts;
     }
     st.voxel_size = h;
     st.requested_voxel_size = options.voxel_size;

@@ -1,5 +1,8 @@
 #pragma once
 // Small geometric vocabulary shared by every stage.
+#include <algorithm>
+#include <cmath>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -26,5 +29,12 @@ inline Vec3 transform_point(const Mat4& m, const Vec3& p) {
     return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
 }
 inline Vec3 transform_vector(const Mat4& m, const Vec3& v) { return m.topLeftCorner<3, 3>() * v; }
+
+// The angle between two vectors in degrees, in [0, 180]; 0 when either is zero.
+inline double vector_angle_deg(const Vec3& a, const Vec3& b) {
+    const double denom = a.norm() * b.norm();
+    if (!(denom > 0.0)) return 0.0;
+    return std::acos(std::clamp(a.dot(b) / denom, -1.0, 1.0)) * (180.0 / 3.14159265358979323846);
+}
 
 }  // namespace rangequad
