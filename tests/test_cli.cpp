@@ -417,3 +417,37 @@ TEST_F(Cli, MeshSkipsTheRenderingWhenVoxelQuadsNeedNoViews) {
     EXPECT_EQ(p.out.find("views not rendered"), std::string::npos) << p.out;
     EXPECT_NE(p.out.find(" views at "), std::string::npos) << p.out;
 }
+
+TEST_F(Cli, MeshOfAnOpenSheetFindsItOpenAndKeepsItsBoundary) {
+    // A wavy height field written as OBJ, given without --open: it bounds no solid, so it is meshed as the
+    // open surface it is (one boundary loop), not closed into slabs.
+    std::ostringstream obj;
+    const int n = 16;
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i)
+            obj << "v " << double(i) / n << " " << double(j) / n << " " << 0.1 * std::sin(4.0 * i / n) << "\n";
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const int a = j * (n + 1) + i + 1, b = a + 1, c = a + n + 2, d = a + n + 1;
+            obj << "f " << a << " " << b << " " << c << "\nf " << a << " " << c << " " << d << "\n";
+        }
+    write("sheet.obj", obj.str());
+    const CliRun r = run("mesh " + path("sheet.obj") + " --quads 150 -o " + path("sheet_quads.obj") + " --stats " +
+                         path("s.json"));
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("open surface found"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("do not pair up"), std::string::npos) << r.out;  // expected of an open surface: no warning
+    const CliRun check = run("check " + path("sheet_quads.obj") + " --open --json " + path("c.json"));
+    ASSERT_EQ(check.code, 0) << check.out;
+    std::ifstream in(path("c.json"));
+    const auto j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["topology"]["boundary_loops"], 1);
+    EXPECT_EQ(j["topology"]["components"], 1);
+    std::ifstream sin(path("s.json"));
+    EXPECT_TRUE(nlohmann::json::parse(sin)["open_surface"].get<bool>());
+    // Voxel quads cannot bound it: refused in words, nothing written.
+    const CliRun voxel = run("mesh " + path("sheet.obj") + " --method voxel -o " + path("v.obj"));
+    EXPECT_EQ(voxel.code, 2);
+    EXPECT_NE(voxel.err.find("open surface"), std::string::npos) << voxel.err;
+    EXPECT_FALSE(fs::exists(path("v.obj")));
+}

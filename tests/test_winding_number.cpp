@@ -416,3 +416,73 @@ TEST(WindingNumber, RenderReportsTheRepair) {
     EXPECT_NE(text.find("open surface: direct ray casting, no solid"), std::string::npos) << text;
     std::filesystem::remove_all(dir);
 }
+
+namespace {
+
+// The faces of `m` whose centroids pass `keep`, the vertices left as they are.
+template <class Keep>
+TriangleMesh faces_where(const TriangleMesh& m, Keep keep) {
+    TriangleMesh out;
+    out.vertices = m.vertices;
+    for (const auto& t : m.triangles)
+        if (keep((m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0)) out.triangles.push_back(t);
+    return out;
+}
+
+// A wavy n x n height field over the unit square: an open sheet, like a terrain.
+TriangleMesh height_field(int n) {
+    TriangleMesh m;
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+            const double x = double(i) / n, y = double(j) / n;
+            m.vertices.push_back(Vec3(x, y, 0.08 * std::sin(5 * x) * std::cos(4 * y)));
+        }
+    auto id = [&](int i, int j) { return uint32_t(j * (n + 1) + i); };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+            m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        }
+    return m;
+}
+
+}  // namespace
+
+TEST(WindingNumber, UndecidedFractionTellsOpenSheetsFromSolidsWithHoles) {
+    const TriangleMesh sphere = icosphere(3);
+    EXPECT_LT(undecided_winding_fraction(sphere), 0.01);
+    // A sphere without its cap above z = 0.8 (a tenth of its area): w stays near 1 inside but near the hole.
+    const TriangleMesh capless = faces_where(sphere, [](const Vec3& c) { return c.z() < 0.8; });
+    const double capless_fraction = undecided_winding_fraction(capless);
+    EXPECT_LT(capless_fraction, 0.2);
+    // A hemisphere (a bowl): beside its wall the near side gives 1/2 of the jump and the rest of the bowl
+    // most of the other half, so w ~ 0.8 inside: decided but near the rim (the solid is the bowl with a lid).
+    const TriangleMesh bowl = faces_where(sphere, [](const Vec3& c) { return c.z() < 0.0; });
+    const double bowl_fraction = undecided_winding_fraction(bowl);
+    EXPECT_GT(bowl_fraction, capless_fraction);
+    EXPECT_LT(bowl_fraction, 0.5);
+    // A sheet: w = -1/2 and +1/2 beside it (a jump of 1 around 0), nowhere 0 and 1 (+-0.1 at the border).
+    const TriangleMesh sheet = height_field(20);
+    EXPECT_GT(undecided_winding_fraction(sheet), 0.9);
+    EXPECT_EQ(undecided_winding_fraction(TriangleMesh{}), 0.0);
+
+    // The automatic repair takes the sheet as an open surface, the capless sphere and the bowl as solids.
+    MeshRepairOptions r;
+    r.winding.resolution = 24;
+    const RepairedMesh capless_source = make_repaired_mesh_source(capless, r, {}, "capless.obj");
+    EXPECT_TRUE(capless_source.winding);
+    EXPECT_FALSE(capless_source.open);
+    EXPECT_NEAR(capless_source.undecided_winding, capless_fraction, 1e-12);
+    const RepairedMesh sheet_source = make_repaired_mesh_source(sheet, r, {}, "sheet.obj");
+    EXPECT_FALSE(sheet_source.winding);
+    EXPECT_TRUE(sheet_source.open);
+    EXPECT_EQ(sheet_source.summary.rfind("open surface found", 0), 0u) << sheet_source.summary;
+    EXPECT_FALSE(make_repaired_mesh_source(bowl, r).open);
+    // Asked for, the solid is built whatever the winding says; the clean sphere is not measured at all.
+    r.mode = RepairMode::Winding;
+    EXPECT_FALSE(make_repaired_mesh_source(sheet, r).open);
+    r.mode = RepairMode::Auto;
+    EXPECT_EQ(make_repaired_mesh_source(sphere, r).undecided_winding, -1.0);
+    r.open_when_undecided = 1.0;
+    EXPECT_FALSE(make_repaired_mesh_source(sheet, r).open);
+}

@@ -225,7 +225,9 @@ void add_input_options(CLI::App* cmd, InputArgs& a) {
         ->check(CLI::IsMember({"auto", "winding", "none"}));
     cmd->add_flag("--open", a.open,
                   "Mesh input: the surface is meant to stay open: no solid, hits oriented by the (made consistent) "
-                  "face winding; rays then do not pair up");
+                  "face winding; rays then do not pair up. Without it, meshes whose winding number is undecided "
+                  "beside most of their area (a terrain, a flat scan) and perspective range images are taken as "
+                  "open surfaces anyway, and say so");
     cmd->add_flag("-q,--quiet", a.quiet, "Print nothing but errors");
 }
 
@@ -288,10 +290,22 @@ constexpr double kSkipRenderMargin = 1.25;
 
 RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSource>* source_out = nullptr,
                                   const QuadTarget* auto_resolution = nullptr, size_t* mesh_components = nullptr,
-                                  RenderSkipped* skipped = nullptr) {
+                                  RenderSkipped* skipped = nullptr, bool* open_surface = nullptr) {
+    if (open_surface) *open_surface = a.open;
     if (!a.input.empty() && is_range_image_path(a.input)) {
         RangeImageSet set = read_range_images(a.input);
         if (!a.quiet) std::printf("read %s\n", a.input.c_str());
+        // Only orthographic views with every hit recorded tell inside from outside (by the hits' parity):
+        // scans through a lens bound no solid, whatever they see.
+        const bool orthographic = std::any_of(set.views.begin(), set.views.end(), [](const RangeView& v) {
+            return v.camera.projection == Projection::Orthographic;
+        });
+        if (open_surface && !a.open && !orthographic) {
+            *open_surface = true;
+            if (!a.quiet)
+                std::printf("open surface: perspective views (scans) bound no solid: meshed as an open surface, "
+                            "with its boundary\n");
+        }
         return set;
     }
     SceneLoadOptions lo;
@@ -306,6 +320,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     lo.repair.winding.resolution = a.resolution.value_or(AcquisitionOptions{}.resolution);  // one voxel per pixel
     LoadedScene scene = load_scene(a.input, lo);
     if (mesh_components) *mesh_components = scene.mesh_components;
+    if (open_surface) *open_surface = a.open || scene.open_surface;
     AcquisitionOptions ao;
     apply_acquisition_settings(scene.acquisition, ao);
     apply_acquisition_settings({a.views, a.resolution, a.margin}, ao);
@@ -316,7 +331,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
         // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
         const MeshResolution m = resolution_for_mesh(*scene.source, ao, auto_resolution->quad_size,
                                                      auto_resolution->quads > 0.0 ? auto_resolution->quads : kDefaultTargetQuads,
-                                                     auto_resolution->max_param_samples);
+                                                     scene.open_surface || a.open ? 0 : auto_resolution->max_param_samples);
         ao.resolution = m.quads.resolution;
         const double h = m.quads.quad_size, area = m.quads.area;
         if (!a.quiet)
@@ -325,7 +340,8 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
                         ao.resolution, h, area, area / (h * h), m.pixels_per_quad, m.expected_samples);
         const bool over_budget = auto_resolution->max_param_samples > 0 &&
                                  m.expected_samples > kSkipRenderMargin * double(auto_resolution->max_param_samples);
-        if (skipped && auto_resolution->voxel_may_skip_render && scene.source->has_distance() && (auto_resolution->voxel_only || over_budget)) {
+        if (skipped && auto_resolution->voxel_may_skip_render && !scene.open_surface && scene.source->has_distance() &&
+            (auto_resolution->voxel_only || over_budget)) {
             *skipped = {true, h, m.expected_samples, ao.resolution};
             if (!a.quiet) std::printf("views not rendered: voxel quads need only the source's distance\n");
             if (source_out) *source_out = std::move(scene.source);
@@ -348,7 +364,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
         std::printf("%d views at %d px across, pixel spacing %.6g: %zu rays, %zu hits in %.2f s (%.2f M hits/s)\n",
                     ao.views, ao.resolution, rep.pixel_spacing, rep.rays, rep.hits, rep.seconds,
                     rep.seconds > 0 ? double(rep.hits) / rep.seconds * 1e-6 : 0.0);
-        if (rep.unpaired_rays)
+        if (rep.unpaired_rays && !(open_surface && *open_surface))  // an open surface is seen once per ray
             std::printf("warning: %zu rays had hits that do not pair up into enter/leave (open or broken surface)\n",
                         rep.unpaired_rays);
         if (rep.dropped_hits) std::printf("note: %zu hits beyond --max-hits were dropped\n", rep.dropped_hits);
@@ -619,20 +635,25 @@ int run_mesh(const MeshArgs& a) {
     target.voxel_may_skip_render = method != MeshMethod::Parametrization && !a.in.open && a.atlas.field_file.empty();
     size_t mesh_components = 0;
     RenderSkipped render;
-    const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components, &render);
+    bool open = a.in.open;
+    const RangeImageSet set = obtain_range_images(in, &source, &target, &mesh_components, &render, &open);
+    if (open && !a.in.open && method == MeshMethod::Voxel)
+        throw InputError(a.in.input + ": an open surface (see above); voxel quads bound closed solids only: use "
+                         "--method auto or param, or --repair winding to mesh the winding-number solid");
     const double seconds_acquire = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     PipelineOptions o = pipeline_options(a.atlas, a.quad_size, a.quads, a.view_selection_angle);
     o.progress = stage_progress(a.in.quiet);
     o.step_progress = step_progress(a.in.quiet);
     o.quads.write_uv = a.uv;
     o.repair = !a.no_repair;
-    o.check.require_closed = !a.in.open;  // an open surface keeps its boundary loops
+    o.check.require_closed = !open;  // an open surface keeps its boundary loops
     o.min_open_coverage = a.min_coverage;
     if (!a.atlas.field_file.empty()) {
         const Atlas probe = build_atlas(set, o.atlas);
         o.field.given_directions = read_field_file(a.atlas.field_file, probe.triangle_count());
     }
-    if (method == MeshMethod::Auto) o.max_param_samples = a.max_param_samples;
+    // An open surface has no voxel-quad fallback: the budget would only refuse it.
+    if (method == MeshMethod::Auto && !open) o.max_param_samples = a.max_param_samples;
     o.voxel.keep_features = a.voxel_features;
     o.voxel.max_topology_refinement = a.topology_refinement;
     if (render.skipped) o.param.quad_size = render.quad_size;  // the voxel size needs it: no images to measure
@@ -683,7 +704,7 @@ int run_mesh(const MeshArgs& a) {
         if (r.param && r.method_used == MeshMethod::Parametrization)
             std::printf("coverage: %s\n", coverage_summary(r.param->coverage).c_str());
         std::printf("check: %s\n", validity_summary(rep).c_str());
-        if (mesh_components > 0 && mesh_components != rep.components.size() && !a.in.open)
+        if (mesh_components > 0 && mesh_components != rep.components.size() && !open)
             std::printf("parts: the input's %zu pieces of triangles (connected by shared vertices) make %zu closed "
                         "parts: pieces that touch or overlap are one solid, and so are pieces closer than the "
                         "resolution can tell (bounds of each part in --stats, \"components\")\n",
@@ -730,6 +751,7 @@ int run_mesh(const MeshArgs& a) {
         if (!r.param) j["seconds"]["acquisition"] = seconds_acquire;
         j["input"] = a.in.input.empty() ? "<default scene>" : a.in.input;
         j["method"] = to_string(r.method_used);
+        j["open_surface"] = open;  // asked for (--open) or found
         if (!r.fallback_reason.empty()) j["fallback_reason"] = r.fallback_reason;
         j["quad_size"] = r.quad_size;
         if (r.param) {

@@ -44,6 +44,7 @@ LoadedScene load_scene(const std::string& path, const SceneLoadOptions& options)
             out.source = std::move(repaired.source);
             out.repair_summary = std::move(repaired.summary);
             out.mesh_components = repaired.analysis.components;
+            out.open_surface = repaired.open;
             return out;
         }
         case SceneKind::OpenScadCsg:

@@ -228,6 +228,41 @@ MeshAnalysis analyze_mesh(const TriangleMesh& mesh) {
     return a;
 }
 
+double undecided_winding_fraction(const TriangleMesh& mesh) {
+    check_indices(mesh, "undecided_winding_fraction");
+    if (mesh.triangles.empty()) return 0.0;
+    const WindingNumber w(mesh);
+    const size_t stride = std::max<size_t>(1, mesh.triangles.size() / 20000);
+    std::vector<Vec3> points;
+    std::vector<double> areas;
+    for (size_t f = 0; f < mesh.triangles.size(); f += stride) {
+        const Face& t = mesh.triangles[f];
+        const Vec3 &p = mesh.vertices[t[0]], &q = mesh.vertices[t[1]], &r = mesh.vertices[t[2]];
+        const Vec3 n = (q - p).cross(r - p);
+        const double area = 0.5 * n.norm();
+        if (!(area > 0)) continue;
+        const Vec3 c = (p + q + r) / 3.0;
+        // Off the face by a thousandth of its size: beside it, not beside its neighbours.
+        const Vec3 offset = 1e-3 * std::sqrt(area) * n.normalized();
+        for (const Vec3& x : {c, Vec3(0.5 * (c + p)), Vec3(0.5 * (c + q)), Vec3(0.5 * (c + r))}) {
+            points.push_back(x + offset);
+            points.push_back(x - offset);
+        }
+        areas.push_back(area);
+    }
+    std::vector<double> values;
+    w.evaluate(points, values);
+    double undecided = 0, total = 0;
+    for (size_t i = 0; i < areas.size(); ++i) {
+        int open = 0;  // sample points with either side undecided
+        for (size_t k = 8 * i; k < 8 * i + 8; k += 2)
+            open += std::abs(values[k] - 0.5) < 0.25 || std::abs(values[k + 1] - 0.5) < 0.25;
+        undecided += areas[i] * open / 4.0;
+        total += areas[i];
+    }
+    return total > 0 ? undecided / total : 0.0;
+}
+
 TriangleMesh clean_for_winding(const TriangleMesh& mesh) {
     check_indices(mesh, "clean_for_winding");
     TriangleMesh out;

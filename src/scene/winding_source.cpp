@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -274,14 +275,30 @@ RepairedMesh make_repaired_mesh_source(TriangleMesh mesh, const MeshRepairOption
     RepairedMesh out;
     out.analysis = analyze_mesh(mesh);
     const std::string problems = out.analysis.summary();
-    if (repair.open) {
+    const bool clean = out.analysis.is_clean_closed_manifold();
+    std::optional<TriangleMesh> cleaned;
+    if (!repair.open && repair.mode == RepairMode::Auto && !clean && repair.open_when_undecided < 1.0) {
+        cleaned = clean_for_winding(mesh);
+        out.undecided_winding = undecided_winding_fraction(*cleaned);
+    }
+    const bool found_open = out.undecided_winding > repair.open_when_undecided;
+    if (repair.open || found_open) {
         MeshSourceOptions mo = mesh_options;
         mo.trust_winding = true;
-        out.source = make_mesh_source(clean_for_winding(mesh), mo, name);
-        out.summary = "open surface: direct ray casting, no solid (" + problems + ")";
+        out.source = make_mesh_source(cleaned ? std::move(*cleaned) : clean_for_winding(mesh), mo, name);
+        out.open = true;
+        if (found_open) {
+            char pct[32];
+            std::snprintf(pct, sizeof pct, "%.0f%%", 100.0 * out.undecided_winding);
+            out.summary = "open surface found: the winding number does not tell inside from outside beside " +
+                          std::string(pct) + " of the triangles' area (" + problems +
+                          "), so they bound no solid: meshed as an open surface, by direct ray casting "
+                          "(--repair winding forces the winding-number solid)";
+        } else {
+            out.summary = "open surface: direct ray casting, no solid (" + problems + ")";
+        }
         return out;
     }
-    const bool clean = out.analysis.is_clean_closed_manifold();
     if (repair.mode == RepairMode::None || (repair.mode == RepairMode::Auto && clean)) {
         out.source = make_mesh_source(std::move(mesh), mesh_options, name);
         out.summary = clean ? "repair: none needed (" + problems + ")"
@@ -291,6 +308,11 @@ RepairedMesh make_repaired_mesh_source(TriangleMesh mesh, const MeshRepairOption
     out.source = make_winding_source(mesh, repair.winding, name);
     out.winding = true;
     out.summary = "repair: winding number (" + problems + ")";
+    if (out.undecided_winding >= 0) {
+        char pct[96];
+        std::snprintf(pct, sizeof pct, "; undecided beside %.1f%% of the area", 100.0 * out.undecided_winding);
+        out.summary.insert(out.summary.size() - 1, pct);
+    }
     return out;
 }
 

@@ -32,6 +32,8 @@ struct LoadedScene {
     std::string name;
     std::string repair_summary;  // meshes: what analyze_mesh found and which source was built
     size_t mesh_components = 0;  // meshes: pieces of the input triangles connected by shared vertices
+    // Meshes: ray-cast as an open surface, asked for (MeshRepairOptions::open) or found (open_when_undecided).
+    bool open_surface = false;
 };
 
 // Opens `path` (or the built-in default scene when path is empty). Throws InputError for an unknown kind

@@ -42,6 +42,16 @@ struct MeshAnalysis {
 // O(n log n)). Throws InputError for an index out of range.
 MeshAnalysis analyze_mesh(const TriangleMesh& mesh);
 
+// The fraction of the triangles' area next to which the winding number does not tell inside from outside:
+// just in front of or just behind the face (sampled at the centroid and halfway to each corner, up to 20000
+// faces evenly spread, weighted by area) it lies within 1/4 of 1/2 on either side. A closed mesh, or one with holes small
+// against it, has w ~ 0 on one side and ~ 1 on the other (or ~ 1 and ~ 2 for a face inside another part)
+// nearly everywhere, and so does a cup (w ~ 0.8 inside its wall: the solid is the cup with a lid). An open
+// sheet (a terrain, a nearly flat scan) has w ~ +-1/2 beside most of it, and {w > 1/2} is then no solid the
+// input was meant to bound. In [0, 1]; 0 for an empty mesh.
+// Orientation-free (either side may be the inside). Throws InputError for an index out of range.
+double undecided_winding_fraction(const TriangleMesh& mesh);
+
 // The clean-up before a winding number is computed (it changes nothing on a clean mesh):
 // - degenerate faces are dropped;
 // - faces on the same three vertices cancel by winding: k copies one way and m the other leave |k - m|

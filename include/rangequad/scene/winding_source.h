@@ -75,6 +75,11 @@ struct MeshRepairOptions {
     // surface's hits with normals to its front side, which do not pair up into enter/leave (the unpaired-ray
     // count reports how many rays saw it an odd number of times); later stages keep its boundary.
     bool open = false;
+    // Auto only: a mesh that is not a clean closed manifold is taken as open too when the winding number is
+    // undecided (undecided_winding_fraction) beside more than this fraction of its area: a terrain or a
+    // one-sided scan bounds no solid, and {w > 1/2} would be slabs and shreds of it. Holes small against the
+    // mesh leave it far below (the shared bull with six holes: 0.005); >= 1 never.
+    double open_when_undecided = 0.5;
     WindingSourceOptions winding;
 };
 
@@ -82,8 +87,11 @@ struct RepairedMesh {
     std::unique_ptr<SceneSource> source;
     MeshAnalysis analysis;
     bool winding = false;  // the winding-number solid was built
+    // Ray-cast as an open surface: asked for (MeshRepairOptions::open) or found (open_when_undecided).
+    bool open = false;
+    double undecided_winding = -1.0;  // undecided_winding_fraction when measured, else -1
     // "repair: winding number (42 boundary edges, 13 non-manifold edges, 3 duplicated faces)",
-    // "repair: none needed (closed manifold)", "repair: none (--repair none; ...)", "open surface: ...".
+    // "repair: none needed (closed manifold)", "repair: none (--repair none; ...)", "open surface: ...", "open surface found: ...".
     std::string summary;
 };
 
