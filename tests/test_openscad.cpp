@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <random>
 #include <sstream>
 
@@ -18,6 +19,9 @@
 #include "rangequad/scene/load_scene.h"
 #include "rangequad/scene/mesh_source.h"
 #include "rangequad/scene/openscad.h"
+#include "rangequad/scene/openscad_surface.h"
+#include "rangequad/scene/mesh_analysis.h"
+#include "test_files.h"
 
 using namespace rangequad;
 
@@ -128,9 +132,10 @@ TEST(OpenScadParser, MalformedTextNamesLineAndColumn) {
 }
 
 TEST(OpenScadParser, UnsupportedConstructsNameConstructAndLine) {
-    EXPECT_EQ(error_of("group() {\n  cube(1);\n  import(file = \"x.stl\");\n}"),
-              "m.csg: line 3: import() is not supported (external geometry: load the mesh file itself, or convert it)");
-    EXPECT_EQ(error_of("surface(file = \"h.dat\");"), "m.csg: line 1: surface() is not supported (height-map surfaces)");
+    // Files the model reads are looked for beside it (here: the working folder, which has none of them).
+    EXPECT_EQ(error_of("group() {\n  cube(1);\n  import(file = \"no_such_part.stl\");\n}"),
+              "m.csg: line 3: import(): cannot find no_such_part.stl");
+    EXPECT_EQ(error_of("surface(file = \"no_such_map.dat\");"), "m.csg: line 1: surface(): cannot find no_such_map.dat");
     EXPECT_EQ(error_of("\nlinear_extrude(height = 1) { text(\"hi\"); }"),
               "m.csg: line 2: text() is not supported (fonts: OpenSCAD's text needs its font engine)");
     EXPECT_EQ(error_of("projection(cut = false) { cube(1); }"),
@@ -475,4 +480,100 @@ TEST(OpenScadBenchmark, TwoHundredPrimitivesWithAndWithoutBvh) {
                     rep.seconds, rep.hits / rep.seconds * 1e-6);
         EXPECT_GT(rep.hits, 0u);
     }
+}
+
+namespace {
+
+// A 2 x 2 x 2 cube about the origin as OBJ text, its triangles wound outward (or all inward).
+std::string cube_obj(bool inside_out) {
+    std::string t;
+    for (int i = 0; i < 8; ++i)
+        t += "v " + std::to_string(i & 1 ? 1 : -1) + " " + std::to_string(i & 2 ? 1 : -1) + " " + std::to_string(i & 4 ? 1 : -1) + "\n";
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (const auto& q : quads) {
+        const int a = q[0] + 1, b = q[1] + 1, c = q[2] + 1, d = q[3] + 1;
+        if (inside_out) t += "f " + std::to_string(a) + " " + std::to_string(c) + " " + std::to_string(b) + "\nf " + std::to_string(a) + " " + std::to_string(d) + " " + std::to_string(c) + "\n";
+        else t += "f " + std::to_string(a) + " " + std::to_string(b) + " " + std::to_string(c) + "\nf " + std::to_string(a) + " " + std::to_string(c) + " " + std::to_string(d) + "\n";
+    }
+    return t;
+}
+
+}  // namespace
+
+TEST(OpenScadImport, ImportedMeshIsTheSolidItBounds) {
+    const test::TestFolder dir("rq_scad_import");
+    for (const bool inside_out : {false, true}) {
+        std::ofstream(dir.path("cube.obj")) << cube_obj(inside_out);
+        // The file name is relative to the .csg's folder, wherever the program runs.
+        std::ofstream(dir.path("m.csg")) << "difference() {\n  import(file = \"cube.obj\", layer = \"\", origin = [0, 0], "
+                                            "scale = 1, convexity = 2, $fn = 0, $fa = 12, $fs = 2, timestamp = 1);\n"
+                                            "  sphere(r = 0.5);\n}\n";
+        const SdfNodePtr root = read_openscad_csg(dir.path("m.csg"));
+        // The exact distances of the cube minus the ball, on either side.
+        EXPECT_NEAR(root->evaluate(Vec3(0, 0, 0)), 0.5, 1e-12) << inside_out;       // in the ball: removed
+        EXPECT_NEAR(root->evaluate(Vec3(0.8, 0, 0)), -0.2, 1e-12) << inside_out;    // 0.2 inside the cube's face
+        EXPECT_NEAR(root->evaluate(Vec3(2, 0.5, 0)), 1.0, 1e-12) << inside_out;     // 1 outside the face
+        EXPECT_NEAR(root->evaluate(Vec3(2, 2, 1)), std::sqrt(2.0), 1e-12) << inside_out;  // off an edge
+        EXPECT_NEAR(root->evaluate(Vec3(0.9, 0.9, 0.9)), -0.1, 1e-12) << inside_out;  // by a corner, inside
+        Vec3 g;
+        root->evaluate(Vec3(3, 0.2, -0.3), &g);
+        EXPECT_NEAR((g - Vec3::UnitX()).norm(), 0.0, 1e-12);
+        const Box3 box = root->bounds();
+        EXPECT_NEAR((box.min() - Vec3::Constant(-1)).norm(), 0.0, 1e-12);
+    }
+    // A 2D file outside an extrusion, an unknown kind, a missing name: refused with the line.
+    std::ofstream(dir.path("shape.dxf")) << "0\nEOF\n";
+    std::ofstream(dir.path("part.3mf")) << "";
+    auto error_in = [&](const std::string& text) {
+        std::ofstream(dir.path("e.csg")) << text;
+        try {
+            read_openscad_csg(dir.path("e.csg"));
+        } catch (const InputError& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(error_in("cube(1);\nimport(file = \"shape.dxf\");").find("line 2: import(): a 2D file (.dxf)"), std::string::npos);
+    EXPECT_NE(error_in("import(file = \"part.3mf\");").find("line 1: import() is not supported (import of .3mf files"), std::string::npos);
+    EXPECT_NE(error_in("import(convexity = 3);").find("line 1: import(): file must name a file"), std::string::npos);
+}
+
+TEST(OpenScadSurface, HeightMapSolidIsBuiltAsOpenScadBuildsIt) {
+    const test::TestFolder dir("rq_scad_surface");
+    // 3 rows of 4 heights, a comment and a blank line, CRLF endings.
+    const double z[3][4] = {{1, 2, 3, 4}, {2, 5, 1, 0.5}, {3, 3, 2, 1}};
+    std::ofstream(dir.path("h.dat")) << "# a height map\r\n1 2 3 4\r\n\r\n2\t5 1 0.5\r\n3 3 2 1\r\n";
+    for (const bool center : {false, true}) {
+        const TriangleMesh m = read_openscad_surface(dir.path("h.dat"), center);
+        const MeshAnalysis a = analyze_mesh(m);
+        EXPECT_TRUE(a.is_clean_closed_manifold()) << a.summary();
+        // The bottom is at min(0, lowest - 1) = -0.5; over each cell the four triangles about the mean of its
+        // corners hold exactly the mean of the corners' heights above it.
+        double volume = 0;
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 3; ++j) volume += 0.25 * (z[i][j] + z[i][j + 1] + z[i + 1][j] + z[i + 1][j + 1]) + 0.5;
+        EXPECT_NEAR(a.signed_volume, volume, 1e-12);
+        const Box3 b = m.bounds();
+        const Vec3 lo = center ? Vec3(-1.5, -1, -0.5) : Vec3(0, 0, -0.5), hi = center ? Vec3(1.5, 1, 5) : Vec3(3, 2, 5);
+        EXPECT_NEAR((b.min() - lo).norm(), 0.0, 1e-12);
+        EXPECT_NEAR((b.max() - hi).norm(), 0.0, 1e-12);
+    }
+    // Heights of 1 and more keep the bottom at 0; lower ones put it 1 below the lowest.
+    std::ofstream(dir.path("high.dat")) << "4 5\n6 1\n";
+    EXPECT_NEAR(read_openscad_surface(dir.path("high.dat"), false).bounds().min().z(), 0.0, 1e-12);
+    std::ofstream(dir.path("low.dat")) << "-2 0\n0 0\n";
+    EXPECT_NEAR(read_openscad_surface(dir.path("low.dat"), false).bounds().min().z(), -3.0, 1e-12);
+    auto error_of_file = [&](const std::string& text) {
+        std::ofstream(dir.path("bad.dat")) << text;
+        try {
+            read_openscad_surface(dir.path("bad.dat"), false);
+        } catch (const InputError& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(error_of_file("1 2 3\n# note\n1 2\n").find("line 3: 2 heights, but the first row (line 1) has 3"), std::string::npos);
+    EXPECT_NE(error_of_file("1 2\n1 x\n").find("line 2: 'x' is not a finite number"), std::string::npos);
+    EXPECT_NE(error_of_file("1 2 3\n").find("at least 2 rows of 2 numbers"), std::string::npos);
+    EXPECT_THROW(read_openscad_surface(dir.path("missing.dat"), false), IoError);
 }

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <future>
 #include <utility>
 #include <string>
@@ -47,6 +48,8 @@ struct OpenScadModel {
     // minkowski() stays a few seconds (a 64-gon hull of eight spheres takes over two minutes).
     int fn;
     double quads;  // the pipeline's target: small, so a model takes a second or two
+    // Files the model reads (import, surface), copied beside the exported .csg, whose file names are relative.
+    std::vector<std::string> companions = {};
 };
 
 void PrintTo(const OpenScadModel& m, std::ostream* os) { *os << m.name; }
@@ -118,6 +121,8 @@ TEST_P(OpenScadMeshing, QuadsMatchOpenScadsRender) {
     const std::string scad = std::string(RQ_TEST_DATA_DIR) + "/openscad/" + m.name + ".scad";
     const std::string stl = dir.path(std::string(m.name) + ".stl"), csg = dir.path(std::string(m.name) + ".csg");
     ASSERT_EQ(run_openscad("", csg, scad), 0) << "openscad -o " << csg << " " << scad;
+    for (const std::string& c : m.companions)
+        std::filesystem::copy_file(std::string(RQ_TEST_DATA_DIR) + "/openscad/" + c, dir.path(c));
     // OpenSCAD's CGAL render runs (single-threaded) while the pipeline meshes the .csg.
     const std::string stl_args = "-D '$fn=" + std::to_string(m.fn) + "'";
     std::future<std::pair<int, double>> stl_export = std::async(std::launch::async, [&] {
@@ -184,7 +189,9 @@ INSTANTIATE_TEST_SUITE_P(Models, OpenScadMeshing,
                                            OpenScadModel{"rounded_box", 24, 1500},
                                            OpenScadModel{"twisted_bar", 64, 800},
                                            OpenScadModel{"torus", 64, 800},
-                                           OpenScadModel{"minkowski_bracket", 24, 3000}),
+                                           OpenScadModel{"minkowski_bracket", 24, 3000},
+                                           OpenScadModel{"house_drilled", 64, 1500, {"house.stl"}},
+                                           OpenScadModel{"height_map", 64, 1500, {"height_map.dat"}}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

@@ -2,6 +2,7 @@
 #include "rangequad/quad/voxel_quads.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <chrono>
 #include <optional>
@@ -30,6 +31,7 @@ using voxel::Grid;
 constexpr double kTopologyRefinementStep = 0.87;
 // The solid at twice the resolution is not built beyond this many voxels (8 bytes and more per voxel).
 constexpr size_t kMaxFineVoxels = size_t(1) << 26;
+int kValenceRefixes = std::getenv("RQ_REFIX") ? std::atoi(std::getenv("RQ_REFIX")) : 0;
 
 // Inside by the parity of the hits in front of a point, voted over the orthographic views.
 class HitParity {
@@ -774,20 +776,49 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
     const bool snap = options.snap_to_surface && from_distance;
     project_onto(snap ? surface : nullptr, mesh.positions);
     if (options.fix_connectivity) {
-        std::vector<uint32_t> vertex_of;
+        // The fixes on `from` (its places `from_nets`, `from_mid`), then the placement; false (nothing
+        // changed) if faces cross after it.
+        auto fix = [&](const PolyMesh& from, const std::vector<Vec3>& from_nets, const std::vector<Vec3>& from_mid,
+                       PolyMesh& to, std::vector<Vec3>& to_nets, std::vector<Vec3>& to_mid, QuadValenceStats& vs,
+                       size_t& unsnapped) {
+            std::vector<uint32_t> vertex_of;
+            PolyMesh fixed = improve_quad_valences(from, options.valence, &vertex_of, &vs);
+            std::vector<Vec3> fixed_nets(fixed.vertex_count(), Vec3::Zero()), fixed_mid(fixed.vertex_count(), Vec3::Zero());
+            std::vector<int> merged(fixed.vertex_count(), 0);
+            for (size_t v = 0; v < vertex_of.size(); ++v)
+                fixed_nets[vertex_of[v]] += from_nets[v], fixed_mid[vertex_of[v]] += from_mid[v], ++merged[vertex_of[v]];
+            for (size_t v = 0; v < fixed_nets.size(); ++v) fixed_nets[v] /= double(merged[v]), fixed_mid[v] /= double(merged[v]);
+            project_onto(snap ? surface : nullptr, fixed.positions);
+            if (!place_along_surface(fixed, fixed_nets, fixed_mid, snap ? surface : nullptr, options, unsnapped, &st.feature_vertices))
+                return false;
+            to = std::move(fixed);
+            to_nets = std::move(fixed_nets);
+            to_mid = std::move(fixed_mid);
+            return true;
+        };
         QuadValenceStats vs;
-        PolyMesh fixed = improve_quad_valences(mesh, options.valence, &vertex_of, &vs);
-        std::vector<Vec3> fixed_nets(fixed.vertex_count(), Vec3::Zero()), fixed_mid(fixed.vertex_count(), Vec3::Zero());
-        std::vector<int> merged(fixed.vertex_count(), 0);
-        for (size_t v = 0; v < vertex_of.size(); ++v)
-            fixed_nets[vertex_of[v]] += nets[v], fixed_mid[vertex_of[v]] += mid[v], ++merged[vertex_of[v]];
-        for (size_t v = 0; v < fixed_nets.size(); ++v) fixed_nets[v] /= double(merged[v]), fixed_mid[v] /= double(merged[v]);
-        project_onto(snap ? surface : nullptr, fixed.positions);
         size_t unsnapped = 0;
-        if (place_along_surface(fixed, fixed_nets, fixed_mid, snap ? surface : nullptr, options, unsnapped, &st.feature_vertices)) {
+        PolyMesh fixed;
+        std::vector<Vec3> fixed_nets, fixed_mid;
+        if (fix(mesh, nets, mid, fixed, fixed_nets, fixed_mid, vs, unsnapped)) {
             st.diagonal_collapses = vs.diagonal_collapses;
             st.edge_rotations = vs.edge_rotations;
             st.unsnapped_vertices = unsnapped;
+            // Again on the relaxed places, where quads the staircase had folded are flat and convex enough for
+            // the operations' checks.
+            for (int again = 0; again < kValenceRefixes; ++again) {
+                QuadValenceStats vs2;
+                PolyMesh refixed;
+                std::vector<Vec3> refixed_nets, refixed_mid;
+                if (!fix(fixed, fixed_nets, fixed_mid, refixed, refixed_nets, refixed_mid, vs2, unsnapped)) break;
+                if (vs2.diagonal_collapses + vs2.edge_rotations == 0) break;
+                st.diagonal_collapses += vs2.diagonal_collapses;
+                st.edge_rotations += vs2.edge_rotations;
+                st.unsnapped_vertices = unsnapped;
+                fixed = std::move(refixed);
+                fixed_nets = std::move(refixed_nets);
+                fixed_mid = std::move(refixed_mid);
+            }
             mesh = std::move(fixed);
         } else {
             st.connectivity_fix_undone = true;

@@ -1,16 +1,20 @@
 // OpenSCAD CSG statements to SDF trees (the subset and the accuracy are documented in openscad.h).
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <random>
 #include <sstream>
 
 #include "rangequad/core/error.h"
+#include "rangequad/io/mesh_io.h"
 #include "rangequad/scene/openscad.h"
+#include "rangequad/scene/openscad_surface.h"
 #include "rangequad/scene/sdf_2d.h"
 #include "rangequad/scene/sdf_solids.h"
 
@@ -133,8 +137,6 @@ private:
 
     [[noreturn]] void refuse_outside_subset(const ScadStatement& st) const {
         const std::string& n = st.name;
-        if (n == "import") unsupported(st, "external geometry: load the mesh file itself, or convert it");
-        if (n == "surface") unsupported(st, "height-map surfaces");
         if (n == "text") unsupported(st, "fonts: OpenSCAD's text needs its font engine");
         if (n == "projection") unsupported(st, "projection of 3D solids to 2D");
         if (n == "resize") unsupported(st, "resize needs the evaluated bounds of its children");
@@ -189,6 +191,8 @@ private:
                 return make_convex_solid(*k);
             }
             if (n == "minkowski") return minkowski(st);
+            if (n == "import") return import_solid(st);
+            if (n == "surface") return surface(st);
             if (n == "linear_extrude") return linear_extrude(st);
             if (n == "rotate_extrude") return rotate_extrude(st);
         } catch (const InputError& e) {
@@ -198,6 +202,47 @@ private:
         }
         if (is_2d(n)) fail(st, "a 2D shape outside linear_extrude / rotate_extrude (only 3D models can be rendered)");
         refuse_outside_subset(st);
+    }
+
+    // ---- External geometry: meshes (import) and height maps (surface), paths relative to the model's folder
+    std::filesystem::path external_file(const ScadStatement& st) const {
+        const ScadValue* v = arg(st, "file", 0);
+        if (!v || v->kind != Kind::String || v->text.empty()) fail(st, "file must name a file");
+        std::filesystem::path f(v->text);
+        if (f.is_relative()) {
+            const std::filesystem::path base = o_.base_directory.empty() ? std::filesystem::path(file_).parent_path()
+                                                                           : std::filesystem::path(o_.base_directory);
+            f = base / f;
+        }
+        if (!std::filesystem::exists(f)) fail(st, "cannot find " + f.string());
+        return f;
+    }
+    static std::string lower_extension(const std::filesystem::path& f) {
+        std::string e = f.extension().string();
+        std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        return e;
+    }
+    SdfNodePtr import_solid(const ScadStatement& st) {
+        const std::filesystem::path f = external_file(st);
+        const std::string e = lower_extension(f);
+        if (e == ".dxf" || e == ".svg")
+            fail(st, "a 2D file (" + e + ") outside linear_extrude / rotate_extrude (only 3D models can be rendered)");
+        if (e != ".stl" && e != ".off" && e != ".obj" && e != ".ply")
+            unsupported(st, "import of " + (e.empty() ? std::string("files without an extension") : e + " files") +
+                                "; meshes (.stl .off .obj .ply) are read");
+        // A file imported several times (example016's four copies) is read and indexed once.
+        const std::string key = std::filesystem::weakly_canonical(f).string();
+        if (auto it = imported_.find(key); it != imported_.end()) return it->second;
+        // OpenSCAD applies origin and scale to 2D imports only; a mesh is taken as it is.
+        SdfNodePtr solid = make_mesh_solid(read_triangle_mesh(f.string()), f.string());
+        imported_.emplace(key, solid);
+        return solid;
+    }
+    SdfNodePtr surface(const ScadStatement& st) {
+        const std::filesystem::path f = external_file(st);
+        const std::string e = lower_extension(f);
+        if (e == ".png") unsupported(st, "surface() of PNG images; height maps in .dat text are read");
+        return make_mesh_solid(read_openscad_surface(f.string(), boolean(st, "center", 1, false)), f.string());
     }
 
     // ---- 3D primitives
@@ -709,6 +754,7 @@ private:
 
     std::string file_;
     OpenScadOptions o_;
+    std::map<std::string, SdfNodePtr> imported_;
 };
 
 }  // namespace
@@ -785,7 +831,10 @@ SdfNodePtr read_openscad_scad(const std::string& path, const OpenScadOptions& op
         throw InputError(path + ": openscad failed (exit status " + std::to_string(status) + "): " + stderr_text);
     }
     try {
-        SdfNodePtr root = read_openscad_csg(csg, options);
+        // import() and surface() name files relative to the .scad, not to the exported copy.
+        OpenScadOptions o = options;
+        if (o.base_directory.empty()) o.base_directory = std::filesystem::absolute(path).parent_path().string();
+        SdfNodePtr root = read_openscad_csg(csg, o);
         cleanup();
         return root;
     } catch (const Error& ex) {

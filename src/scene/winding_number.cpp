@@ -51,6 +51,7 @@ struct WindingNumber::Impl {
         uint32_t left = 0, right = 0;   // inner node: children (count == 0)
     };
     std::vector<std::array<Vec3, 3>> corners;  // triangles in BVH order
+    std::vector<uint32_t> input_index;         // each one's index in the mesh given
     std::vector<Node> nodes;
     double beta2 = 4.0;
 
@@ -224,6 +225,7 @@ WindingNumber::WindingNumber(const TriangleMesh& mesh, const WindingNumberOption
     impl_->build(order, centroids, areas, normals, 0, uint32_t(n), options.leaf_size, input);
     impl_->corners.resize(n);
     for (size_t i = 0; i < n; ++i) impl_->corners[i] = input[order[i]];
+    impl_->input_index = std::move(order);
 }
 
 WindingNumber::~WindingNumber() = default;
@@ -259,6 +261,14 @@ Vec3 WindingNumber::closest_point(const Vec3& p, Vec3* normal) const {
         }
     }
     return q;
+}
+
+uint32_t WindingNumber::nearest_triangle(const Vec3& p, Vec3* point) const {
+    double d2;
+    uint32_t t = UINT32_MAX;
+    const Vec3 q = impl_->nearest(p, d2, t);
+    if (point) *point = q;
+    return std::isfinite(d2) ? impl_->input_index[t] : UINT32_MAX;
 }
 
 size_t WindingNumber::triangle_count() const { return impl_->corners.size(); }

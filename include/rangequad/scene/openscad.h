@@ -6,7 +6,9 @@
 //   4x4 affine), cube, sphere, cylinder (cones and frusta), polyhedron (exact mesh solid), hull (of convex
 //   primitives), minkowski (with spheres, or of convex primitives), linear_extrude (height, center, twist, scale),
 //   rotate_extrude (angle) of circle, square, polygon (paths, holes by even-odd), their 2D booleans, 2D
-//   multmatrix and offset(r). Modifiers: `*` and `%` drop a statement, `#` and `!` are ignored.
+//   multmatrix and offset(r); import() of meshes (.stl .off .obj .ply, as make_mesh_solid: broken ones bound
+//   what their winding number says) and surface() of .dat height maps (openscad_surface.h), with file names
+//   relative to the model's folder. Modifiers: `*` and `%` drop a statement, `#` and `!` are ignored.
 //
 // Facets: by default every curved primitive is its smooth intended surface (a sphere is a sphere whatever $fn
 // says). With OpenScadOptions::facets, circles, cylinders, spheres and rotate_extrude sweeps are OpenSCAD's
@@ -43,6 +45,9 @@ struct OpenScadOptions {
     bool bvh_unions = true;
     // Program run for .scad input (looked up on PATH).
     std::string openscad_program = "openscad";
+    // Folder that relative import() and surface() file names start from; empty: the .csg file's folder (a
+    // .scad's own folder when it is exported first).
+    std::string base_directory;
 };
 
 // One value of an argument.

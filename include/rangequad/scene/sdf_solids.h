@@ -3,6 +3,7 @@
 // support functions), polyhedral mesh solids, and a bounding-volume hierarchy over the children of a union.
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "rangequad/core/triangle_mesh.h"
@@ -54,6 +55,14 @@ SdfNodePtr make_rounded_hull(std::vector<Vec3> centres, double radius);
 // generalized winding number has magnitude > 1/2 (either orientation). O(triangles) per evaluation: meant for
 // the small polyhedra written by hand. Throws InputError for no triangles or bad indices.
 SdfNodePtr make_polyhedron(const TriangleMesh& mesh);
+
+// A triangle mesh of any size as a solid (OpenSCAD's import() of STL, OFF, OBJ): the distance to the nearest
+// triangle, negative where the generalized winding number has magnitude > 1/2, both through the hierarchy of
+// winding_number.h (O(log n) per evaluation). The mesh is cleaned first (clean_for_winding: duplicates
+// cancelled, patches made consistent, inside-out turned), so holes and soups bound what they were meant to;
+// exact for a closed mesh, and 1-Lipschitz but for the membranes across holes. Throws InputError naming
+// `name` for a mesh without triangles (after the cleaning), bad indices or coordinates that are not finite.
+SdfNodePtr make_mesh_solid(const TriangleMesh& mesh, const std::string& name);
 
 // min over the children like make_union, but through a bounding-volume hierarchy over their boxes (median
 // splits along the longest axis), so an evaluation visits only children whose boxes are closer than the best

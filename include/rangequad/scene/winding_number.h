@@ -64,6 +64,9 @@ public:
     // The nearest point on the triangles (p itself for an empty mesh); `normal`, when given, receives the unit
     // right-hand normal of its triangle (zero for a degenerate triangle or an empty mesh).
     Vec3 closest_point(const Vec3& p, Vec3* normal = nullptr) const;
+    // The index (into the mesh given) of the triangle holding the nearest point, which goes to `point`;
+    // UINT32_MAX for an empty mesh.
+    uint32_t nearest_triangle(const Vec3& p, Vec3* point) const;
 
     size_t triangle_count() const;
     size_t node_count() const;
