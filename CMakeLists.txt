@@ -54,6 +54,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(Freetype REQUIRED)  # OpenSCAD's text()
 find_package(Threads REQUIRED)
 # CHOLMOD (optional): the cross-field's sparse Cholesky. SuiteSparse 5.12 ships no CMake config and no .pc
 # file (see ../shared/BUILD-NOTES.md); without it the field falls back to Eigen's SimplicialLDLT.
@@ -80,7 +81,7 @@ target_include_directories(rangequad_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(rangequad_lib
   PUBLIC Eigen3::Eigen TBB::tbb rangequad_instrumentation
   PRIVATE OpenVDB::openvdb embree OpenEXR::OpenEXR Imath::Imath nlohmann_json::nlohmann_json
-          ZLIB::ZLIB Threads::Threads)
+          ZLIB::ZLIB Freetype::Freetype Threads::Threads)
 if(RANGEQUAD_HAVE_CHOLMOD)
   # Private: only the .cpp files of the sparse factorizations (field, param) include it.
   target_link_libraries(rangequad_lib PRIVATE SuiteSparse::CHOLMOD)

@@ -5,7 +5,8 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config libopenvdb-dev libboost-iostreams-dev libembree-dev libeigen3-dev libtbb-dev
           libopenexr-dev libimath-dev libsuitesparse-dev nlohmann-json3-dev libcli11-dev libgtest-dev
-          libbenchmark-dev zlib1g-dev libopenblas0-serial)
+          libbenchmark-dev zlib1g-dev libopenblas0-serial libfreetype-dev fontconfig fonts-liberation2)
+# libfreetype-dev, fontconfig, fonts-liberation2: OpenSCAD's text(), in the font OpenSCAD uses by default.
 # libopenblas0-serial: CHOLMOD's supernodal factorization (the parametrization's solve) runs 3x faster on it
 # than on the reference BLAS; the serial build keeps results independent of the thread count.
 missing=()

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -20,6 +21,7 @@
 #include "rangequad/scene/mesh_source.h"
 #include "rangequad/scene/openscad.h"
 #include "rangequad/scene/openscad_surface.h"
+#include "rangequad/scene/openscad_text.h"
 #include "rangequad/scene/mesh_analysis.h"
 #include "test_files.h"
 
@@ -136,8 +138,8 @@ TEST(OpenScadParser, UnsupportedConstructsNameConstructAndLine) {
     EXPECT_EQ(error_of("group() {\n  cube(1);\n  import(file = \"no_such_part.stl\");\n}"),
               "m.csg: line 3: import(): cannot find no_such_part.stl");
     EXPECT_EQ(error_of("surface(file = \"no_such_map.dat\");"), "m.csg: line 1: surface(): cannot find no_such_map.dat");
-    EXPECT_EQ(error_of("\nlinear_extrude(height = 1) { text(\"hi\"); }"),
-              "m.csg: line 2: text() is not supported (fonts: OpenSCAD's text needs its font engine)");
+    EXPECT_EQ(error_of("\nlinear_extrude(height = 1) { text(\"hi\", direction = \"ttb\"); }"),
+              "m.csg: line 2: text(): text(): direction \"ttb\" is not supported (left to right, \"ltr\", only)");
     EXPECT_EQ(error_of("projection(cut = false) { cube(1); }"),
               "m.csg: line 1: projection() is not supported (projection of 3D solids to 2D)");
     EXPECT_EQ(error_of("resize(newsize = [1, 2, 3]) { cube(1); }"),
@@ -576,4 +578,87 @@ TEST(OpenScadSurface, HeightMapSolidIsBuiltAsOpenScadBuildsIt) {
     EXPECT_NE(error_of_file("1 2\n1 x\n").find("line 2: 'x' is not a finite number"), std::string::npos);
     EXPECT_NE(error_of_file("1 2 3\n").find("at least 2 rows of 2 numbers"), std::string::npos);
     EXPECT_THROW(read_openscad_surface(dir.path("missing.dat"), false), IoError);
+}
+
+namespace {
+
+// The x range of the vertices of an ASCII or binary STL (OpenSCAD writes ASCII).
+std::pair<double, double> stl_x_range(const std::string& path) {
+    const TriangleMesh m = read_triangle_mesh(path);
+    const Box3 b = m.bounds();
+    return {b.min().x(), b.max().x()};
+}
+
+double ring_area(const std::vector<Vec2>& r) {
+    double a = 0;
+    for (size_t i = 0; i < r.size(); ++i) {
+        const Vec2 &p = r[i], &q = r[(i + 1) % r.size()];
+        a += p.x() * q.y() - q.x() * p.y();
+    }
+    return 0.5 * a;
+}
+
+}  // namespace
+
+TEST(OpenScadText, AlignmentAndErrors) {
+    TextLayoutOptions t;
+    t.text = "Hi there";
+    const TextOutlines left = layout_openscad_text(t);
+    ASSERT_EQ(left.glyphs.size(), 7u);  // the space has no outline
+    EXPECT_TRUE(std::filesystem::exists(left.font_file));
+    auto bounds = [](const TextOutlines& o) {
+        Box2 b;
+        for (const auto& g : o.glyphs)
+            for (const auto& r : g)
+                for (const Vec2& p : r) b.extend(p);
+        return b;
+    };
+    const Box2 bl = bounds(left);
+    EXPECT_GT(bl.min().x(), -0.5);  // a small left bearing at most
+    EXPECT_NEAR(bl.min().y(), 0.0, 0.3);  // sits on the baseline (no descender in "Hi there")
+    // valign center puts the outlines' bounds about the baseline (OpenSCAD's offset is 1000 / 1024 of the
+    // centre's height, as its advances); halign right ends them near 0; size scales.
+    t.valign = "center";
+    t.halign = "right";
+    const Box2 bc = bounds(layout_openscad_text(t));
+    EXPECT_NEAR(bc.min().y() + bc.max().y(), (bl.min().y() + bl.max().y()) * (1.0 - 1000.0 / 1024.0), 1e-9);
+    EXPECT_NEAR(bc.max().x() - bc.min().x(), bl.max().x() - bl.min().x(), 1e-9);
+    EXPECT_LT(bc.max().x(), 0.5);
+    t.size = 20;
+    const Box2 b20 = bounds(layout_openscad_text(t));
+    EXPECT_NEAR(b20.sizes().y(), 2 * bc.sizes().y(), 1e-9);
+    // A glyph with a counter: outer and inner contours of opposite orientation, so even-odd leaves the hole.
+    t = {};
+    t.text = "O";
+    const TextOutlines o = layout_openscad_text(t);
+    ASSERT_EQ(o.glyphs.size(), 1u);
+    ASSERT_EQ(o.glyphs[0].size(), 2u);
+    EXPECT_LT(ring_area(o.glyphs[0][0]) * ring_area(o.glyphs[0][1]), 0.0);
+    t.text = "bad \xff byte";
+    EXPECT_THROW(layout_openscad_text(t), InputError);
+    t.text = "ok";
+    t.halign = "middle";
+    EXPECT_THROW(layout_openscad_text(t), InputError);
+}
+
+TEST(OpenScadText, GlyphsStandWhereOpenScadPutsThem) {
+    if (std::system("command -v openscad >/dev/null 2>&1") != 0) GTEST_SKIP() << "the openscad program is not installed";
+    const test::TestFolder dir("rq_scad_text");
+    // Straight-sided capitals: the render's extreme vertices are the outlines' own, so the layout (scale,
+    // advances, bearings, alignment) must agree to the render's printed precision.
+    for (const std::string& args : {std::string("\"H\", size = 10"), std::string("\"HIHI\", size = 7, spacing = 1.3"),
+                                    std::string("\"TEXT\", size = 5, halign = \"center\", valign = \"top\"")}) {
+        std::ofstream(dir.path("t.scad")) << "linear_extrude(height = 1) text(" << args << ");\n";
+        ASSERT_EQ(std::system(("openscad -o " + dir.path("t.stl") + " " + dir.path("t.scad") + " >/dev/null 2>&1").c_str()), 0);
+        ASSERT_EQ(std::system(("openscad -o " + dir.path("t.csg") + " " + dir.path("t.scad") + " >/dev/null 2>&1").c_str()), 0);
+        const auto [lo, hi] = stl_x_range(dir.path("t.stl"));
+        const SdfNodePtr ours = read_openscad_csg(dir.path("t.csg"));
+        const Box3 b = ours->bounds();
+        // The bounds of the extrusion are the outlines' box.
+        EXPECT_NEAR(b.min().x(), lo, 2e-3) << args;
+        EXPECT_NEAR(b.max().x(), hi, 2e-3) << args;
+        const TriangleMesh stl = read_triangle_mesh(dir.path("t.stl"));
+        EXPECT_NEAR(b.min().y(), stl.bounds().min().y(), 2e-3) << args;
+        EXPECT_NEAR(b.max().y(), stl.bounds().max().y(), 2e-3) << args;
+    }
 }

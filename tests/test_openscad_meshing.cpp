@@ -191,7 +191,8 @@ INSTANTIATE_TEST_SUITE_P(Models, OpenScadMeshing,
                                            OpenScadModel{"torus", 64, 800},
                                            OpenScadModel{"minkowski_bracket", 24, 3000},
                                            OpenScadModel{"house_drilled", 64, 1500, {"house.stl"}},
-                                           OpenScadModel{"height_map", 64, 1500, {"height_map.dat"}}),
+                                           OpenScadModel{"height_map", 64, 1500, {"height_map.dat"}},
+                                           OpenScadModel{"name_plate", 64, 3000}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "rangequad/io/mesh_io.h"
 #include "rangequad/scene/openscad.h"
 #include "rangequad/scene/openscad_surface.h"
+#include "rangequad/scene/openscad_text.h"
 #include "rangequad/scene/sdf_2d.h"
 #include "rangequad/scene/sdf_solids.h"
 
@@ -132,12 +133,13 @@ private:
         return make_union(std::move(parts));
     }
 
-    static bool is_2d(const std::string& n) { return n == "circle" || n == "square" || n == "polygon" || n == "offset"; }
+    static bool is_2d(const std::string& n) {
+        return n == "circle" || n == "square" || n == "polygon" || n == "offset" || n == "text";
+    }
     static bool is_group(const std::string& n) { return n == "group" || n == "union" || n == "render" || n == "color"; }
 
     [[noreturn]] void refuse_outside_subset(const ScadStatement& st) const {
         const std::string& n = st.name;
-        if (n == "text") unsupported(st, "fonts: OpenSCAD's text needs its font engine");
         if (n == "projection") unsupported(st, "projection of 3D solids to 2D");
         if (n == "resize") unsupported(st, "resize needs the evaluated bounds of its children");
         if (n == "roof" || n == "fill") unsupported(st, "experimental OpenSCAD feature");
@@ -202,6 +204,34 @@ private:
         }
         if (is_2d(n)) fail(st, "a 2D shape outside linear_extrude / rotate_extrude (only 3D models can be rendered)");
         refuse_outside_subset(st);
+    }
+
+    // ---- text(): the glyphs' outlines, each glyph a polygon (even-odd), their union the text
+    std::string string_arg(const ScadStatement& st, const std::string& name, int position, const std::string& fallback) const {
+        const ScadValue* v = arg(st, name, position);
+        if (!v || v->kind == Kind::Undef) return fallback;
+        if (v->kind == Kind::String) return v->text;
+        if (v->kind == Kind::Number) {  // OpenSCAD prints numbers given as text with str()
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%g", v->number);
+            return buf;
+        }
+        fail(st, name + " must be a string");
+    }
+    Sdf2Ptr text(const ScadStatement& st) {
+        TextLayoutOptions t;
+        t.text = string_arg(st, "text", 0, "");
+        t.size = number(st, "size", 1, 10.0);
+        t.font = string_arg(st, "font", 2, "");
+        t.halign = string_arg(st, "halign", -1, "left");
+        t.valign = string_arg(st, "valign", -1, "baseline");
+        t.spacing = number(st, "spacing", -1, 1.0);
+        t.direction = string_arg(st, "direction", -1, "ltr");
+        const TextOutlines outlines = layout_openscad_text(t);
+        std::vector<Sdf2Ptr> glyphs;
+        for (const auto& g : outlines.glyphs) glyphs.push_back(make_polygon_2d(g));
+        if (glyphs.empty()) return nullptr;  // blank text: nothing, as in OpenSCAD
+        return glyphs.size() == 1 ? glyphs.front() : make_union_2d(std::move(glyphs));
     }
 
     // ---- External geometry: meshes (import) and height maps (surface), paths relative to the model's folder
@@ -683,6 +713,7 @@ private:
                 std::vector<std::vector<Vec2>> rings = polygon_rings(st);
                 return rings.empty() ? nullptr : make_polygon_2d(std::move(rings));
             }
+            if (n == "text") return text(st);
             if (n == "offset") {
                 const double delta = number(st, "delta", -1, 0.0);
                 const ScadValue* r = arg(st, "r", 0);
