@@ -12,7 +12,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-all_targets=(scene_json openscad_csg exr pfm vdb obj ply stl off)
+all_targets=(scene_json openscad_csg dxf exr pfm vdb obj ply stl off)
 seconds=60
 if [ $# -gt 0 ] && [[ "$1" =~ ^[0-9]+$ ]]; then
   seconds=$1

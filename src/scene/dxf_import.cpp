@@ -82,7 +82,7 @@ struct CellKey {
 };
 struct CellHash {
     size_t operator()(const CellKey& k) const {
-        return std::hash<int64_t>()(k.x * int64_t(0x9E3779B97F4A7C15ull) ^ k.y);
+        return size_t(uint64_t(k.x) * 0x9E3779B97F4A7C15ull ^ uint64_t(k.y));  // unsigned: wraps, no overflow
     }
 };
 
