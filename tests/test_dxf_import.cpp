@@ -318,6 +318,21 @@ TEST(DxfImport, EllipseIsAnAffineRegularPolygon) {
     EXPECT_NEAR(b.max().x(), 1 + 3 * std::cos(kPi / 2 - 2 * kPi * 8 / 32), 1e-3);
 }
 
+// OpenSCAD 2021 subtracts the origin from the major-axis vector too and scales the axis ratio like a radius
+// (measured with openscad 2021.01, $fn = 64: 39.2089, 53.3224 with origin [0, 3], 313.662 with scale 2).
+TEST(DxfImport, EllipseKeepsOpenScadsOriginAndScaleQuirks) {
+    const std::string e = entities("0\nELLIPSE\n8\n0\n10\n10\n20\n0\n11\n5\n21\n0\n40\n0.5\n41\n0\n42\n" +
+                                   num(2 * kPi) + "\n");
+    DxfImportOptions o;
+    o.fn = 64;
+    EXPECT_NEAR(even_odd_area(parse(e, o)), ngon_area(64, 1) * 5 * 2.5, snap_tolerance(2 * kPi * 5));
+    o.origin = Vec2(0, 3);  // the major axis becomes (5, -3)
+    EXPECT_NEAR(even_odd_area(parse(e, o)), ngon_area(64, 1) * 34 * 0.5, snap_tolerance(2 * kPi * 6));
+    o.origin = Vec2(0, 0);
+    o.scale = 2;  // axis 10, ratio 1: a circle
+    EXPECT_NEAR(even_odd_area(parse(e, o)), ngon_area(64, 10), snap_tolerance(2 * kPi * 10));
+}
+
 TEST(DxfImport, UnsupportedEntitiesAreSkippedAndCounted) {
     const std::string polyline = "0\nPOLYLINE\n8\n0\n66\n1\n70\n1\n0\nVERTEX\n8\n0\n10\n0\n20\n0\n0\nVERTEX\n8\n0\n10\n4\n20\n0\n"
                                  "0\nVERTEX\n8\n0\n10\n4\n20\n4\n0\nVERTEX\n8\n0\n10\n0\n20\n4\n0\nSEQEND\n8\n0\n";
