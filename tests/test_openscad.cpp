@@ -662,3 +662,39 @@ TEST(OpenScadText, GlyphsStandWhereOpenScadPutsThem) {
         EXPECT_NEAR(b.max().y(), stl.bounds().max().y(), 2e-3) << args;
     }
 }
+
+TEST(OpenScadImport, DxfLayerInAnExtrusionWithOriginAndScale) {
+    const test::TestFolder dir("rq_scad_dxf");
+    // Layer "plate": a 10 x 10 square of four LINEs; layer "hole": a CIRCLE of radius 2 about its centre.
+    std::string dxf = "0\nSECTION\n2\nENTITIES\n";
+    const double square[5][2] = {{0, 0}, {10, 0}, {10, 10}, {0, 10}, {0, 0}};
+    for (int i = 0; i < 4; ++i)
+        dxf += "0\nLINE\n8\nplate\n10\n" + std::to_string(square[i][0]) + "\n20\n" + std::to_string(square[i][1]) +
+               "\n11\n" + std::to_string(square[i + 1][0]) + "\n21\n" + std::to_string(square[i + 1][1]) + "\n";
+    dxf += "0\nCIRCLE\n8\nhole\n10\n5\n20\n5\n40\n2\n0\nENDSEC\n0\nEOF\n";
+    std::ofstream(dir.path("part.dxf")) << dxf;
+    std::ofstream(dir.path("m.csg"))
+        << "difference() {\n"
+           "  linear_extrude(height = 2, center = false, convexity = 1, scale = [1, 1], $fn = 0, $fa = 12, $fs = 2) {\n"
+           "    import(file = \"part.dxf\", layer = \"plate\", origin = [5, 5], scale = 2, convexity = 1, $fn = 0, $fa = 12, $fs = 2, timestamp = 1);\n"
+           "  }\n"
+           "  linear_extrude(height = 40, center = true) { import(file = \"part.dxf\", layer = \"hole\", origin = [5, 5], scale = 2, $fn = 64); }\n"
+           "}\n";
+    const SdfNodePtr root = read_openscad_csg(dir.path("m.csg"));
+    // The plate is (square - origin) x scale: [-10, 10]^2, 2 thick, with a hole of radius 4 (a 64-gon) at 0.
+    const Box3 b = root->bounds();
+    EXPECT_NEAR(b.min().x(), -10.0, 1e-9);
+    EXPECT_NEAR(b.max().y(), 10.0, 1e-9);
+    EXPECT_GT(root->evaluate(Vec3(0, 0, 1)), 3.9);       // in the hole
+    EXPECT_NEAR(root->evaluate(Vec3(7, 0, 1)), -1.0, 1e-6);  // 1 below the top and bottom, 3 from the rim and edge
+    EXPECT_NEAR(root->evaluate(Vec3(12, 0, 1)), 2.0, 1e-6);  // 2 beyond the side
+    // 2D files in 3D, and other 2D kinds, are refused by line.
+    std::ofstream(dir.path("e.csg")) << "linear_extrude(height = 1) { import(file = \"part.svg\"); }\n";
+    std::ofstream(dir.path("part.svg")) << "<svg/>";
+    try {
+        read_openscad_csg(dir.path("e.csg"));
+        ADD_FAILURE() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("line 1: import() is not supported (2D import of .svg files"), std::string::npos) << e.what();
+    }
+}

@@ -13,6 +13,7 @@
 
 #include "rangequad/core/error.h"
 #include "rangequad/io/mesh_io.h"
+#include "rangequad/scene/dxf_import.h"
 #include "rangequad/scene/openscad.h"
 #include "rangequad/scene/openscad_surface.h"
 #include "rangequad/scene/openscad_text.h"
@@ -267,6 +268,27 @@ private:
         SdfNodePtr solid = make_mesh_solid(read_triangle_mesh(f.string()), f.string());
         imported_.emplace(key, solid);
         return solid;
+    }
+    // A DXF layer (2D import, inside an extrusion): OpenSCAD's origin, scale and fragments apply.
+    Sdf2Ptr import_shape(const ScadStatement& st) {
+        const std::filesystem::path f = external_file(st);
+        const std::string e = lower_extension(f);
+        if (e != ".dxf")
+            unsupported(st, "2D import of " + (e.empty() ? std::string("files without an extension") : e + " files") +
+                                "; DXF drawings are read");
+        DxfImportOptions d;
+        d.layer = string_arg(st, "layer", -1, "");
+        if (const ScadValue* v = arg(st, "origin"); v && v->kind != Kind::Undef) {
+            const std::vector<double> xy = numbers(st, *v, "origin");
+            if (xy.size() != 2) fail(st, "origin must be [x, y]");
+            d.origin = Vec2(xy[0], xy[1]);
+        }
+        d.scale = number(st, "scale", -1, 1.0);
+        d.fn = number(st, "$fn", -1, 0.0);
+        d.fa = number(st, "$fa", -1, 12.0);
+        d.fs = number(st, "$fs", -1, 2.0);
+        std::vector<std::vector<Vec2>> rings = read_dxf_rings(f.string(), d);
+        return rings.empty() ? nullptr : make_polygon_2d(std::move(rings));
     }
     SdfNodePtr surface(const ScadStatement& st) {
         const std::filesystem::path f = external_file(st);
@@ -714,6 +736,7 @@ private:
                 return rings.empty() ? nullptr : make_polygon_2d(std::move(rings));
             }
             if (n == "text") return text(st);
+            if (n == "import") return import_shape(st);
             if (n == "offset") {
                 const double delta = number(st, "delta", -1, 0.0);
                 const ScadValue* r = arg(st, "r", 0);
