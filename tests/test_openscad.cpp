@@ -141,7 +141,8 @@ TEST(OpenScadParser, UnsupportedConstructsNameConstructAndLine) {
     EXPECT_EQ(error_of("\nlinear_extrude(height = 1) { text(\"hi\", direction = \"ttb\"); }"),
               "m.csg: line 2: text(): text(): direction \"ttb\" is not supported (left to right, \"ltr\", only)");
     EXPECT_EQ(error_of("projection(cut = false) { cube(1); }"),
-              "m.csg: line 1: projection() is not supported (projection of 3D solids to 2D)");
+              "m.csg: line 1: projection(): a 2D shape outside linear_extrude / rotate_extrude (only 3D models can be "
+              "rendered)");
     EXPECT_EQ(error_of("resize(newsize = [1, 2, 3]) { cube(1); }"),
               "m.csg: line 1: resize() is not supported (resize needs the evaluated bounds of its children)");
     EXPECT_EQ(error_of("linear_extrude(height = 1) { offset(delta = 1) { square(1); } }"),
@@ -697,4 +698,30 @@ TEST(OpenScadImport, DxfLayerInAnExtrusionWithOriginAndScale) {
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("line 1: import() is not supported (2D import of .svg files"), std::string::npos) << e.what();
     }
+}
+
+TEST(OpenScadGeometry, ProjectionIsTheShadowOrTheSlice) {
+    // A ball of radius 2 about (1, 0, 5) casts a disk of radius 2 about (1, 0); a torus (ring radius 3, tube 1,
+    // about the origin in the xz plane after the rotation) is cut at z = 0 into two disks of radius 1 at x = +-3.
+    const SdfNodePtr root = parse_openscad_csg(
+        "linear_extrude(height = 1) { projection(cut = false) { multmatrix([[1, 0, 0, 1], [0, 1, 0, 0], [0, 0, 1, 5], [0, 0, 0, 1]]) { sphere(r = 2); } } }\n"
+        "multmatrix([[1, 0, 0, 20], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]) { linear_extrude(height = 1) { projection(cut = true) {"
+        " multmatrix([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]]) { rotate_extrude() { multmatrix([[1, 0, 0, 3], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]) { circle(r = 1); } } } } } }\n",
+        "m.csg");
+    // Outside the shadow the projection of an exact distance is the exact 2D distance, here up to the grid's
+    // cell (1/384 of the 4-unit box) and the sqrt(2) the interpolation is divided by.
+    const double cell = 4.0 / 384;
+    EXPECT_NEAR(root->evaluate(Vec3(6, 0, 0.5)), 3.0, 2 * cell);
+    EXPECT_NEAR(root->evaluate(Vec3(1, -4, 0.5)), 2.0, 2 * cell);
+    EXPECT_NEAR(root->evaluate(Vec3(2.5, 0, 0.5)), -0.5 / std::sqrt(2.0), 2 * cell);  // inside: the depth, reduced
+    EXPECT_LT(root->evaluate(Vec3(1, 1.9, 0.5)), 0.0);
+    EXPECT_GT(root->evaluate(Vec3(1, 2.1, 0.5)), 0.0);
+    // The torus's slice: inside the disks about (20 +- 3, 0), outside between them.
+    EXPECT_LT(root->evaluate(Vec3(23, 0.9, 0.5)), 0.0);
+    EXPECT_GT(root->evaluate(Vec3(23, 1.1, 0.5)), 0.0);
+    EXPECT_NEAR(root->evaluate(Vec3(20, 0, 0.5)), 2.0, 1e-9);  // 2 from either disk
+    EXPECT_LT(root->evaluate(Vec3(17, 0, 0.5)), 0.0);
+    const Box3 b = root->bounds();
+    EXPECT_NEAR(b.min().x(), -1.0, 1e-9);
+    EXPECT_NEAR(b.min().y(), -2.0, 1e-9);
 }

@@ -135,13 +135,12 @@ private:
     }
 
     static bool is_2d(const std::string& n) {
-        return n == "circle" || n == "square" || n == "polygon" || n == "offset" || n == "text";
+        return n == "circle" || n == "square" || n == "polygon" || n == "offset" || n == "text" || n == "projection";
     }
     static bool is_group(const std::string& n) { return n == "group" || n == "union" || n == "render" || n == "color"; }
 
     [[noreturn]] void refuse_outside_subset(const ScadStatement& st) const {
         const std::string& n = st.name;
-        if (n == "projection") unsupported(st, "projection of 3D solids to 2D");
         if (n == "resize") unsupported(st, "resize needs the evaluated bounds of its children");
         if (n == "roof" || n == "fill") unsupported(st, "experimental OpenSCAD feature");
         unsupported(st, "not part of the OpenSCAD CSG subset rangequad reads");
@@ -737,6 +736,10 @@ private:
             }
             if (n == "text") return text(st);
             if (n == "import") return import_shape(st);
+            if (n == "projection") {
+                SdfNodePtr solid = solid_list(st.children);
+                return solid ? make_projection_2d(std::move(solid), boolean(st, "cut", 0, false)) : nullptr;
+            }
             if (n == "offset") {
                 const double delta = number(st, "delta", -1, 0.0);
                 const ScadValue* r = arg(st, "r", 0);

@@ -8,7 +8,7 @@
 //   rotate_extrude (angle) of circle, square, polygon (paths, holes by even-odd), their 2D booleans, 2D
 //   multmatrix and offset(r); import() of meshes (.stl .off .obj .ply, as make_mesh_solid: broken ones bound
 //   what their winding number says) and, in 2D, of DXF layers (dxf_import.h), surface() of .dat height maps
-//   (openscad_surface.h), with file names relative to the model's folder; text() through FreeType in the font fontconfig finds (openscad_text.h).
+//   (openscad_surface.h), with file names relative to the model's folder; projection() (make_projection_2d); text() through FreeType in the font fontconfig finds (openscad_text.h).
 //   Modifiers: `*` and `%` drop a statement, `#` and `!` are ignored.
 //
 // Facets: by default every curved primitive is its smooth intended surface (a sphere is a sphere whatever $fn

@@ -37,6 +37,15 @@ Sdf2Ptr make_transform_2d(Sdf2Ptr child, const Eigen::Matrix3d& parent_from_chil
 // Rounded offset by r (negative: inset): f - r, exact where f is an exact distance.
 Sdf2Ptr make_offset_2d(Sdf2Ptr child, double r);
 
+// OpenSCAD's projection() of a solid onto the plane z = 0. cut: the slice at z = 0, g(x, y) = f(x, y, 0), 1-
+// Lipschitz with the right sign. Otherwise the shadow: min over z of f(x, y, z) (outside the shadow of an exact
+// distance, the exact 2D distance; inside, a lower bound), found by branch and bound over z (f is
+// 1-Lipschitz, so an interval of length L holds no value below f(middle) - L/2) at the nodes of a grid of 384
+// cells along the longer side of the solid's box, computed once (TBB), and read by bilinear interpolation
+// divided by sqrt(2) (1-Lipschitz again): the shadow's edge is as sharp as the grid, 1/384 of the box.
+// Throws InputError for an unbounded solid.
+Sdf2Ptr make_projection_2d(SdfNodePtr solid, bool cut);
+
 struct LinearExtrudeOptions {
     double height = 1.0;
     bool center = false;   // z in [-h/2, h/2] instead of [0, h]
