@@ -725,3 +725,37 @@ TEST(OpenScadGeometry, ProjectionIsTheShadowOrTheSlice) {
     EXPECT_NEAR(b.min().x(), -1.0, 1e-9);
     EXPECT_NEAR(b.min().y(), -2.0, 1e-9);
 }
+
+TEST(OpenScadGeometry, ManyEdgedPolygonsGiveTheBruteForceDistance) {
+    // A wavy 300-gon with a 150-gon hole (an index is used above 32 edges) against the sum over every edge.
+    std::vector<std::vector<Vec2>> rings(2);
+    for (int i = 0; i < 300; ++i) {
+        const double a = 2 * 3.14159265358979 * i / 300, r = 10 + 1.5 * std::sin(7 * a);
+        rings[0].push_back(Vec2(r * std::cos(a), r * std::sin(a)));
+    }
+    for (int i = 0; i < 150; ++i) {
+        const double a = 2 * 3.14159265358979 * i / 150;
+        rings[1].push_back(Vec2(2 + 3 * std::cos(a), 1 + 2 * std::sin(a)));
+    }
+    const Sdf2Ptr poly = make_polygon_2d(rings);
+    auto brute = [&](const Vec2& p) {
+        double d2 = 1e300;
+        bool inside = false;
+        for (const auto& ring : rings)
+            for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+                const Vec2 &a = ring[j], &b = ring[i], e = b - a, w = p - a;
+                const double t = std::clamp(w.dot(e) / e.squaredNorm(), 0.0, 1.0);
+                d2 = std::min(d2, (w - t * e).squaredNorm());
+                if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x()))
+                    inside = !inside;
+            }
+        return inside ? -std::sqrt(d2) : std::sqrt(d2);
+    };
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-14, 14);
+    for (int k = 0; k < 5000; ++k) {
+        // Also points at the vertices' heights, where a ray passes through a vertex.
+        const Vec2 p = k % 5 == 0 ? Vec2(u(rng), rings[k % 2][size_t(k) % rings[k % 2].size()].y()) : Vec2(u(rng), u(rng));
+        ASSERT_EQ(poly->evaluate(p), brute(p)) << p.transpose();
+    }
+}

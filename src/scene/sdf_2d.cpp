@@ -57,25 +57,22 @@ public:
     explicit Polygon2(std::vector<std::vector<Vec2>> rings) : rings_(std::move(rings)) {
         for (const auto& r : rings_)
             for (const auto& v : r) box_.extend(v), reach_ = std::max(reach_, v.norm());
+        for (const auto& ring : rings_)
+            for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) edges_.push_back({ring[j], ring[i]});
+        if (edges_.size() > kDirectEdges) build_index();
     }
-    // Distance to the nearest edge; inside by even-odd crossings of the ray towards +x.
+    // Distance to the nearest edge; inside by even-odd crossings of the ray towards +x. Polygons of many
+    // edges (text, imported drawings) find both through an index, with the same arithmetic per edge.
     double evaluate(const Vec2& p) const override {
         double d2 = kInf;
         bool inside = false;
-        for (const auto& ring : rings_) {
-            const size_t n = ring.size();
-            for (size_t i = 0, j = n - 1; i < n; j = i++) {
-                const Vec2& a = ring[j];
-                const Vec2& b = ring[i];
-                const Vec2 e = b - a, w = p - a;
-                const double ee = e.squaredNorm();
-                const double t = ee > 0 ? std::clamp(w.dot(e) / ee, 0.0, 1.0) : 0.0;
-                d2 = std::min(d2, (w - t * e).squaredNorm());
-                if ((a.y() > p.y()) != (b.y() > p.y())) {
-                    const double x = a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
-                    if (p.x() < x) inside = !inside;
-                }
-            }
+        if (nodes_.empty()) {
+            for (const Edge& e : edges_) d2 = std::min(d2, e.squared_distance(p)), inside ^= e.crosses_right_of(p);
+        } else {
+            d2 = nearest_squared_distance(p);
+            const double t = (p.y() - box_.min().y()) / bin_height_;
+            if (t >= 0.0 && t < double(bins_.size() - 1))
+                for (uint32_t e = bins_[size_t(t)]; e < bins_[size_t(t) + 1]; ++e) inside ^= edges_[bin_edges_[e]].crosses_right_of(p);
         }
         const double d = std::sqrt(d2);
         return inside ? -d : d;
@@ -84,9 +81,98 @@ public:
     double reach() const override { return reach_; }
 
 private:
+    struct Edge {
+        Vec2 a, b;
+        double squared_distance(const Vec2& p) const {
+            const Vec2 e = b - a, w = p - a;
+            const double ee = e.squaredNorm();
+            const double t = ee > 0 ? std::clamp(w.dot(e) / ee, 0.0, 1.0) : 0.0;
+            return (w - t * e).squaredNorm();
+        }
+        bool crosses_right_of(const Vec2& p) const {
+            if ((a.y() > p.y()) == (b.y() > p.y())) return false;
+            return p.x() < a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
+        }
+    };
+    struct Node {
+        Box2 box;
+        uint32_t first = 0, count = 0;  // leaf: edges [first, first + count) of order_
+        uint32_t left = 0, right = 0;   // inner: children
+    };
+    static constexpr size_t kDirectEdges = 32, kLeafEdges = 4;
+
+    void build_index() {
+        // Distance: a bounding-volume hierarchy over the edges (median splits of the longer side).
+        order_.resize(edges_.size());
+        for (uint32_t i = 0; i < order_.size(); ++i) order_[i] = i;
+        build_node(0, uint32_t(order_.size()));
+        // Crossings: horizontal bins over the box; each edge is listed in every bin its y range meets, so
+        // the edges a ray at height y may cross are those of y's bin.
+        const size_t nb = std::clamp<size_t>(size_t(std::sqrt(double(edges_.size()))), 8, 4096);
+        bin_height_ = std::max(box_.sizes().y(), 1e-300) / double(nb);
+        std::vector<std::vector<uint32_t>> lists(nb);
+        for (uint32_t i = 0; i < edges_.size(); ++i) {
+            const double lo = std::min(edges_[i].a.y(), edges_[i].b.y()), hi = std::max(edges_[i].a.y(), edges_[i].b.y());
+            const size_t b0 = size_t(std::clamp((lo - box_.min().y()) / bin_height_, 0.0, double(nb - 1)));
+            const size_t b1 = size_t(std::clamp((hi - box_.min().y()) / bin_height_, 0.0, double(nb - 1)));
+            for (size_t b = b0; b <= b1; ++b) lists[b].push_back(i);
+        }
+        bins_.assign(1, 0);
+        for (const auto& l : lists) {
+            bin_edges_.insert(bin_edges_.end(), l.begin(), l.end());
+            bins_.push_back(uint32_t(bin_edges_.size()));
+        }
+    }
+    uint32_t build_node(uint32_t begin, uint32_t end) {
+        const uint32_t id = uint32_t(nodes_.size());
+        nodes_.emplace_back();
+        Box2 box;
+        for (uint32_t i = begin; i < end; ++i) box.extend(edges_[order_[i]].a), box.extend(edges_[order_[i]].b);
+        nodes_[id].box = box;
+        if (end - begin <= kLeafEdges) {
+            nodes_[id].first = begin;
+            nodes_[id].count = end - begin;
+            return id;
+        }
+        const int axis = box.sizes().x() >= box.sizes().y() ? 0 : 1;
+        const uint32_t mid = begin + (end - begin) / 2;
+        std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end, [&](uint32_t x, uint32_t y) {
+            const double cx = edges_[x].a[axis] + edges_[x].b[axis], cy = edges_[y].a[axis] + edges_[y].b[axis];
+            return cx < cy || (cx == cy && x < y);
+        });
+        const uint32_t left = build_node(begin, mid), right = build_node(mid, end);
+        nodes_[id].left = left;
+        nodes_[id].right = right;
+        return id;
+    }
+    double nearest_squared_distance(const Vec2& p) const {
+        double best = kInf;
+        uint32_t stack[64];
+        int top = 0;
+        stack[top++] = 0;
+        while (top > 0) {
+            const Node& n = nodes_[stack[--top]];
+            if (n.box.squaredExteriorDistance(p) >= best) continue;
+            if (n.count > 0) {
+                for (uint32_t i = n.first; i < n.first + n.count; ++i) best = std::min(best, edges_[order_[i]].squared_distance(p));
+                continue;
+            }
+            // Nearer child last, so it is taken first.
+            const double dl = nodes_[n.left].box.squaredExteriorDistance(p), dr = nodes_[n.right].box.squaredExteriorDistance(p);
+            if (dl < dr) stack[top++] = n.right, stack[top++] = n.left;
+            else stack[top++] = n.left, stack[top++] = n.right;
+        }
+        return best;
+    }
+
     std::vector<std::vector<Vec2>> rings_;
     Box2 box_;
     double reach_ = 0.0;
+    std::vector<Edge> edges_;
+    std::vector<Node> nodes_;
+    std::vector<uint32_t> order_;
+    std::vector<uint32_t> bins_, bin_edges_;  // bin b's edges: bin_edges_[bins_[b] .. bins_[b + 1])
+    double bin_height_ = 1.0;
 };
 
 enum class Op2 { Union, Intersection, Difference };
