@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
 #include <string>
 #include <tuple>
@@ -14,6 +15,9 @@ namespace rangequad {
 namespace {
 
 using Quad = std::array<uint32_t, 4>;
+
+// What the gain functions return for an operation that is not allowed (or gains less than asked).
+constexpr int kRefused = INT_MIN;
 
 int irregularity(size_t valence) {
     const int d = int(valence) - 4;
@@ -78,26 +82,26 @@ public:
     }
 
     // Gain in sum (valence - 4)^2 of collapsing face f's diagonal from corner `first` (0 or 1) to first + 2,
-    // or 0 if the collapse is not allowed.
-    int collapse_gain(size_t f, int first) const {
-        if (!alive(f)) return 0;
+    // or kRefused if the collapse is not allowed or gains less than min_gain.
+    int collapse_gain(size_t f, int first, int min_gain) const {
+        if (!alive(f)) return kRefused;
         const Quad& q = faces_[f];
         const uint32_t a = q[size_t(first)], b = q[size_t(first + 1)], c = q[size_t(first + 2)], d = q[size_t((first + 3) % 4)];
         const size_t va = valence(a), vb = valence(b), vc = valence(c), vd = valence(d);
         const int gain = irregularity(va) + irregularity(vb) + irregularity(vc) + irregularity(vd) -
                          irregularity(va + vc - 2) - irregularity(vb - 1) - irregularity(vd - 1);
-        if (gain <= 0 || vb < 4 || vd < 4) return 0;
+        if (gain < min_gain || vb < 4 || vd < 4) return kRefused;
         for (uint32_t v : q)
-            if (on_crease_[v]) return 0;
+            if (on_crease_[v]) return kRefused;
         // Another face holding both would lose a corner; a neighbour of both besides b and d would get an edge
         // of four faces; an edge a-c would become a loop.
         for (uint32_t g : around_[a])
-            if (g != f && contains(faces_[g], c)) return 0;
+            if (g != f && contains(faces_[g], c)) return kRefused;
         std::vector<uint32_t> na = neighbours(a), nc = neighbours(c);
-        if (std::binary_search(na.begin(), na.end(), c)) return 0;
+        if (std::binary_search(na.begin(), na.end(), c)) return kRefused;
         std::vector<uint32_t> common;
         std::set_intersection(na.begin(), na.end(), nc.begin(), nc.end(), std::back_inserter(common));
-        if (common.size() != 2) return 0;
+        if (common.size() != 2) return kRefused;
         // The faces around the merged vertex, at the merged position, must stay convex and facing.
         const Vec3 m = merged_position(a, c);
         for (uint32_t v : {a, c})
@@ -109,14 +113,46 @@ public:
                     after[size_t(k)] = w == a || w == c ? m : pos_[w];
                 }
                 const std::array<Vec3, 4> before = corners(faces_[g]);
-                if (!acceptable(after, normal_of(before), std::min(cos_max_fold_, flatness(before)))) return 0;
+                if (!acceptable(after, normal_of(before), std::min(cos_max_fold_, flatness(before)))) return kRefused;
             }
         return gain;
     }
 
-    void collapse(size_t f, int first) {
+    // The faces and vertices an operation changes, as they were, to put them back.
+    struct Undo {
+        struct Face {
+            uint32_t f;
+            Quad corners;
+            uint8_t alive;
+        };
+        struct Vertex {
+            uint32_t v;
+            std::vector<uint32_t> around;
+            Vec3 pos;
+            double weight;
+            uint32_t merged_into;
+        };
+        std::vector<Face> faces;
+        std::vector<Vertex> vertices;
+    };
+
+    void revert(const Undo& undo) {
+        for (const Undo::Face& s : undo.faces) faces_[s.f] = s.corners, alive_[s.f] = s.alive;
+        for (const Undo::Vertex& s : undo.vertices)
+            around_[s.v] = s.around, pos_[s.v] = s.pos, weight_[s.v] = s.weight, merged_into_[s.v] = s.merged_into;
+    }
+
+    // Collapses face f's diagonal from corner `first`; returns the vertices left around it (the merged one
+    // and the two others). With `undo`, records what it changes.
+    std::array<uint32_t, 3> collapse(size_t f, int first, Undo* undo = nullptr) {
         const Quad q = faces_[f];
         const uint32_t a = q[size_t(first)], c = q[size_t(first + 2)];
+        if (undo) {
+            for (uint32_t v : {a, c})
+                for (uint32_t g : around_[v])
+                    if (v == a || !contains(faces_[g], a)) undo->faces.push_back({g, faces_[g], alive_[g]});
+            for (uint32_t v : q) undo->vertices.push_back({v, around_[v], pos_[v], weight_[v], merged_into_[v]});
+        }
         pos_[a] = merged_position(a, c);
         weight_[a] += weight_[c];
         merged_into_[c] = a;
@@ -128,6 +164,7 @@ public:
             around_[a].push_back(g);
         }
         around_[c].clear();
+        return {a, q[size_t(first + 1)], q[size_t((first + 3) % 4)]};
     }
 
     // The hexagon of the two faces on the edge leaving face f's corner `side`: h0 = that corner, then
@@ -153,31 +190,36 @@ public:
     }
 
     // Gain of turning the edge at face f's `side` to the diagonal from hexagon corner `shift` (1 or 2) to
-    // shift + 3, or 0 if not allowed.
-    int rotation_gain(size_t f, int side, int shift) const {
+    // shift + 3, or kRefused if not allowed or gaining less than min_gain.
+    int rotation_gain(size_t f, int side, int shift, int min_gain) const {
         std::array<uint32_t, 6> h;
         uint32_t twin = 0;
-        if (!hexagon(f, side, h, twin)) return 0;
+        if (!hexagon(f, side, h, twin)) return kRefused;
         const uint32_t x = h[0], y = h[3], u = h[size_t(shift)], w = h[size_t(shift + 3)];
         const size_t vx = valence(x), vy = valence(y), vu = valence(u), vw = valence(w);
         const int gain = irregularity(vx) + irregularity(vy) + irregularity(vu) + irregularity(vw) - irregularity(vx - 1) -
                          irregularity(vy - 1) - irregularity(vu + 1) - irregularity(vw + 1);
-        if (gain <= 0 || vx < 4 || vy < 4) return 0;
+        if (gain < min_gain || vx < 4 || vy < 4) return kRefused;
         for (uint32_t v : h)
-            if (on_crease_[v]) return 0;
+            if (on_crease_[v]) return kRefused;
         const std::vector<uint32_t> nu = neighbours(u);
-        if (std::binary_search(nu.begin(), nu.end(), w)) return 0;  // that edge exists already
+        if (std::binary_search(nu.begin(), nu.end(), w)) return kRefused;  // that edge exists already
         const Vec3 reference = normal_of(corners(faces_[f])) + normal_of(corners(faces_[twin]));
         const double fold = std::min({cos_max_fold_, flatness(corners(faces_[f])), flatness(corners(faces_[twin]))});
         for (const Quad& g : rotated(h, shift))
-            if (!acceptable(corners(g), reference, fold)) return 0;
+            if (!acceptable(corners(g), reference, fold)) return kRefused;
         return gain;
     }
 
-    void rotate(size_t f, int side, int shift) {
+    // Turns the edge (see rotation_gain); returns the hexagon's corners. With `undo`, records what it changes.
+    std::array<uint32_t, 6> rotate(size_t f, int side, int shift, Undo* undo = nullptr) {
         std::array<uint32_t, 6> h;
         uint32_t twin = 0;
-        if (!hexagon(f, side, h, twin)) return;
+        if (!hexagon(f, side, h, twin)) return h;
+        if (undo) {
+            for (uint32_t g : {uint32_t(f), twin}) undo->faces.push_back({g, faces_[g], alive_[g]});
+            for (uint32_t v : h) undo->vertices.push_back({v, around_[v], pos_[v], weight_[v], merged_into_[v]});
+        }
         for (uint32_t v : faces_[f]) erase(around_[v], uint32_t(f));
         for (uint32_t v : faces_[twin]) erase(around_[v], twin);
         const std::array<Quad, 2> made = rotated(h, shift);
@@ -185,6 +227,16 @@ public:
         faces_[twin] = made[1];
         for (uint32_t v : faces_[f]) around_[v].push_back(uint32_t(f));
         for (uint32_t v : faces_[twin]) around_[v].push_back(twin);
+        return h;
+    }
+
+    // The faces around the given vertices, sorted, each once.
+    std::vector<uint32_t> faces_around(const uint32_t* vertices, size_t n) const {
+        std::vector<uint32_t> out;
+        for (size_t i = 0; i < n; ++i) out.insert(out.end(), around_[vertices[i]].begin(), around_[vertices[i]].end());
+        std::sort(out.begin(), out.end());
+        out.erase(std::unique(out.begin(), out.end()), out.end());
+        return out;
     }
 
     PolyMesh result(std::vector<uint32_t>* vertex_of) const {
@@ -273,6 +325,87 @@ private:
     std::vector<std::vector<uint32_t>> around_;
 };
 
+// One operation: kind 0 = diagonal collapse of face f from corner `corner`, 1 = rotation of the edge at face
+// f's side `corner` to the diagonal `shift`.
+struct Operation {
+    int kind;
+    uint32_t f;
+    int corner, shift;
+};
+
+// Chains of up to `depth` operations whose gains add up to more than zero although the first ones gain nothing
+// (or lose a little): moving a valence 3-5 pair until it meets another it cancels with, which the greedy,
+// taking gains only, never does. Each operation of a chain passes every check at the mesh it is applied to;
+// a chain that does not end with a positive total is undone.
+class LookAhead {
+public:
+    LookAhead(EditableQuads& mesh, const QuadValenceOptions& options) : m_(mesh), options_(options) {}
+
+    // The operations on face f the options allow.
+    std::vector<Operation> operations_on(uint32_t f) const {
+        std::vector<Operation> ops;
+        if (options_.diagonal_collapses)
+            for (int first = 0; first < 2; ++first) ops.push_back({0, f, first, 0});
+        if (options_.edge_rotations)
+            for (int side = 0; side < 4; ++side)
+                for (int shift = 1; shift <= 2; ++shift) ops.push_back({1, f, side, shift});
+        return ops;
+    }
+
+    int gain(const Operation& op, int min_gain) const {
+        return op.kind == 0 ? m_.collapse_gain(op.f, op.corner, min_gain) : m_.rotation_gain(op.f, op.corner, op.shift, min_gain);
+    }
+
+    // Starts a chain at `first`; true (and the chain applied, its operations in `applied`) when its total
+    // gain comes out positive, else the mesh is left as it was.
+    bool try_chain(const Operation& first, std::vector<Operation>& applied) {
+        const int g = gain(first, options_.lookahead_min_gain);
+        if (g == kRefused) return false;
+        EditableQuads::Undo undo;
+        const std::vector<uint32_t> touched = apply(first, &undo);
+        if (g > 0 || follow_up(touched, g, options_.lookahead_depth - 1, applied)) {
+            applied.push_back(first);
+            return true;
+        }
+        m_.revert(undo);
+        return false;
+    }
+
+private:
+    std::vector<uint32_t> apply(const Operation& op, EditableQuads::Undo* undo) {
+        if (op.kind == 0) {
+            const std::array<uint32_t, 3> t = m_.collapse(op.f, op.corner, undo);
+            return m_.faces_around(t.data(), t.size());
+        }
+        const std::array<uint32_t, 6> t = m_.rotate(op.f, op.corner, op.shift, undo);
+        return m_.faces_around(t.data(), t.size());
+    }
+
+    // After operations of total gain `total` (at most 0) that touched the faces `near`: up to `depth` more on
+    // those faces (and, further on, on the faces those touch) that bring the total above zero.
+    bool follow_up(const std::vector<uint32_t>& near, int total, int depth, std::vector<Operation>& applied) {
+        if (depth <= 0) return false;
+        for (uint32_t f : near) {
+            if (!m_.alive(f)) continue;
+            for (const Operation& op : operations_on(f)) {
+                const int g = gain(op, (depth == 1 ? 1 : options_.lookahead_min_gain) - total);
+                if (g == kRefused) continue;
+                EditableQuads::Undo undo;
+                const std::vector<uint32_t> touched = apply(op, &undo);
+                if (total + g > 0 || follow_up(touched, total + g, depth - 1, applied)) {
+                    applied.push_back(op);
+                    return true;
+                }
+                m_.revert(undo);
+            }
+        }
+        return false;
+    }
+
+    EditableQuads& m_;
+    const QuadValenceOptions& options_;
+};
+
 }  // namespace
 
 PolyMesh improve_quad_valences(const PolyMesh& mesh, const QuadValenceOptions& options, std::vector<uint32_t>* vertex_of,
@@ -290,34 +423,49 @@ PolyMesh improve_quad_valences(const PolyMesh& mesh, const QuadValenceOptions& o
     // fixed order; each is checked again when its turn comes, as earlier ones change the mesh around it.
     using Candidate = std::tuple<int, int, size_t, int, int>;
     std::vector<Candidate> candidates;
+    LookAhead look_ahead(m, options);
+    std::vector<Operation> chain;
+    auto count = [&](const Operation& op) { ++(op.kind == 0 ? st.diagonal_collapses : st.edge_rotations); };
     for (int pass = 0; pass < options.max_passes; ++pass) {
         candidates.clear();
         for (size_t f = 0; f < m.face_count(); ++f) {
             if (!m.alive(f)) continue;
             if (options.diagonal_collapses)
                 for (int first = 0; first < 2; ++first)
-                    if (const int g = m.collapse_gain(f, first); g > 0) candidates.emplace_back(-g, 0, f, first, 0);
+                    if (const int g = m.collapse_gain(f, first, 1); g != kRefused) candidates.emplace_back(-g, 0, f, first, 0);
             if (options.edge_rotations)
                 for (int side = 0; side < 4; ++side) {
                     if (m.face(f)[size_t(side)] > m.face(f)[size_t((side + 1) % 4)]) continue;  // each edge once
                     for (int shift = 1; shift <= 2; ++shift)
-                        if (const int g = m.rotation_gain(f, side, shift); g > 0) candidates.emplace_back(-g, 1, f, side, shift);
+                        if (const int g = m.rotation_gain(f, side, shift, 1); g != kRefused) candidates.emplace_back(-g, 1, f, side, shift);
                 }
         }
-        if (candidates.empty()) break;
         std::sort(candidates.begin(), candidates.end());
         size_t applied = 0;
         for (const auto& [neg_gain, kind, f, corner, shift] : candidates) {
             if (kind == 0) {
-                if (m.collapse_gain(f, corner) <= 0) continue;
+                if (m.collapse_gain(f, corner, 1) == kRefused) continue;
                 m.collapse(f, corner);
-                ++st.diagonal_collapses;
             } else {
-                if (m.rotation_gain(f, corner, shift) <= 0) continue;
+                if (m.rotation_gain(f, corner, shift, 1) == kRefused) continue;
                 m.rotate(f, corner, shift);
-                ++st.edge_rotations;
             }
+            count({kind, uint32_t(f), corner, shift});
             ++applied;
+        }
+        // Stuck: chains that start without a gain, in face order.
+        if (applied == 0 && options.lookahead_depth > 1) {
+            for (size_t f = 0; f < m.face_count(); ++f) {
+                if (!m.alive(f)) continue;
+                for (const Operation& op : look_ahead.operations_on(uint32_t(f))) {
+                    chain.clear();
+                    if (!look_ahead.try_chain(op, chain)) continue;
+                    for (const Operation& done : chain) count(done);
+                    ++applied;
+                    ++st.chains;
+                    if (!m.alive(f)) break;
+                }
+            }
         }
         st.passes = pass + 1;
         if (applied == 0) break;

@@ -24,8 +24,15 @@ namespace rangequad {
 struct QuadValenceOptions {
     bool diagonal_collapses = true;
     bool edge_rotations = true;
-    // Sweeps over all candidates (each applies every improving operation still possible, best first).
+    // Sweeps over all candidates (each applies every improving operation still possible, best first; one
+    // that finds none looks for chains, below).
     int max_passes = 20;
+    // When no single operation gains, chains of up to this many operations, each on the faces the one before
+    // touched, whose gains add up to more than zero: the first ones move a valence 3-5 pair (gain 0) until
+    // it meets another it cancels with. Every operation of a chain passes the checks below. 1 = greedy only.
+    int lookahead_depth = 2;
+    // The lowest total gain a chain may pass through before its end.
+    int lookahead_min_gain = 0;
     // A quad made by an operation must have every corner turning the same way as the quad's normal, and that
     // normal within this angle of the normal of the faces it replaces (degrees).
     double max_normal_turn_deg = 45.0;
@@ -39,6 +46,7 @@ struct QuadValenceOptions {
 
 struct QuadValenceStats {
     size_t diagonal_collapses = 0, edge_rotations = 0;
+    size_t chains = 0;  // chains of operations applied together (their operations also counted above)
     size_t irregular_before = 0, irregular_after = 0;  // vertices of valence != 4
     int passes = 0;
 };
