@@ -31,7 +31,6 @@ using voxel::Grid;
 constexpr double kTopologyRefinementStep = 0.87;
 // The solid at twice the resolution is not built beyond this many voxels (8 bytes and more per voxel).
 constexpr size_t kMaxFineVoxels = size_t(1) << 26;
-int kValenceRefixes = std::getenv("RQ_REFIX") ? std::atoi(std::getenv("RQ_REFIX")) : 0;
 
 // Inside by the parity of the hits in front of a point, voted over the orthographic views.
 class HitParity {
@@ -806,7 +805,7 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
             st.unsnapped_vertices = unsnapped;
             // Again on the relaxed places, where quads the staircase had folded are flat and convex enough for
             // the operations' checks.
-            for (int again = 0; again < kValenceRefixes; ++again) {
+            for (int again = 0; again < options.connectivity_refixes; ++again) {
                 QuadValenceStats vs2;
                 PolyMesh refixed;
                 std::vector<Vec3> refixed_nets, refixed_mid;

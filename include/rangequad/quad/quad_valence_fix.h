@@ -30,7 +30,7 @@ struct QuadValenceOptions {
     // When no single operation gains, chains of up to this many operations, each on the faces the one before
     // touched, whose gains add up to more than zero: the first ones move a valence 3-5 pair (gain 0) until
     // it meets another it cancels with. Every operation of a chain passes the checks below. 1 = greedy only.
-    int lookahead_depth = 2;
+    int lookahead_depth = 4;
     // The lowest total gain a chain may pass through before its end.
     int lookahead_min_gain = 0;
     // A quad made by an operation must have every corner turning the same way as the quad's normal, and that

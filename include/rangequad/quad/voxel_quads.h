@@ -72,6 +72,10 @@ struct VoxelQuadOptions {
     // on the staircase connectivity. Undone (the staircase kept) if faces still cross after untangling.
     bool fix_connectivity = true;
     QuadValenceOptions valence;
+    // Then the fixes again on the relaxed places, up to this many times while they change something: quads
+    // the staircase had folded are flat and convex there, so more operations pass the checks (elephant: 4 %
+    // fewer irregular vertices). Each costs one more relaxation. 0: once only.
+    int connectivity_refixes = 1;
     // Put the vertices of faces that cross each other after the moves back to their surface-nets places.
     bool untangle = true;
     // Last, each vertex of a corner within this many degrees of flat or shut (a handful per mesh, where a
