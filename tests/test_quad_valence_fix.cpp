@@ -1,5 +1,6 @@
 // Valence fixes on meshes built here: a cube and a subdivided cube have nothing to fix; an edge turned by
-// hand in the subdivided cube is turned back; the staircase of voxel faces loses most irregular vertices and
+// hand in the subdivided cube is turned back, also when one of the valence 3-5 pairs it makes has been moved
+// away (the look-ahead: no single operation gains there); the staircase of voxel faces loses most irregular vertices and
 // stays closed, manifold and of the same genus; merged vertices sit at the mean of their inputs.
 #include <gtest/gtest.h>
 
@@ -96,6 +97,39 @@ PolyMesh cube_with_a_turned_edge(bool p00_on_cube_edge) {
     return cube;
 }
 
+// On the side x = 0 of subdivided_cube(n), p(i, j) is the vertex at (0, i, j) and cell (i, j) the quad
+// (p(i, j), p(i, j + 1), p(i + 1, j + 1), p(i + 1, j)). Turns the edge p(i, j + 1)-p(i + 1, j + 1) that cells
+// (i, j) and (i, j + 1) share to their hexagon's diagonal p(i, j)-p(i + 1, j + 2): p(i, j + 1) and
+// p(i + 1, j + 1) lose an edge, p(i, j) and p(i + 1, j + 2) gain one.
+void turn_edge_on_side_x0(PolyMesh& cube, int i, int j) {
+    auto p = [&](int y, int z) {
+        for (uint32_t v = 0; v < cube.vertex_count(); ++v)
+            if (cube.positions[v] == Vec3(0, y, z)) return v;
+        ADD_FAILURE() << "no vertex at (0, " << y << ", " << z << ")";
+        return uint32_t(0);
+    };
+    auto cell = [&](int y, int z) {
+        for (size_t f = 0; f < cube.face_count(); ++f)
+            if (cube.face(f)[0] == p(y, z) && cube.face(f)[2] == p(y + 1, z + 1)) return f;
+        ADD_FAILURE() << "no cell (" << y << ", " << z << ")";
+        return size_t(0);
+    };
+    const size_t a = cell(i, j), b = cell(i, j + 1);
+    const uint32_t turned_a[4] = {p(i, j), p(i, j + 1), p(i, j + 2), p(i + 1, j + 2)};
+    const uint32_t turned_b[4] = {p(i + 1, j + 2), p(i + 1, j + 1), p(i + 1, j), p(i, j)};
+    std::copy(turned_a, turned_a + 4, cube.face_vertices.begin() + cube.face_offsets[a]);
+    std::copy(turned_b, turned_b + 4, cube.face_vertices.begin() + cube.face_offsets[b]);
+}
+
+std::map<size_t, size_t> valence_histogram(const PolyMesh& m) {
+    std::vector<size_t> valence(m.vertex_count(), 0);
+    for (size_t f = 0; f < m.face_count(); ++f)
+        for (uint32_t c = 0; c < m.face_size(f); ++c) ++valence[m.face(f)[c]];
+    std::map<size_t, size_t> histogram;
+    for (size_t v : valence) ++histogram[v];
+    return histogram;
+}
+
 }  // namespace
 
 TEST(QuadValenceFix, CubesHaveNothingToFix) {
@@ -170,6 +204,39 @@ TEST(QuadValenceFix, StaircaseKeepsItsTopology) {
     }
 }
 
+// Two dislocations no single operation cancels: an edge turned (valence 3 at p(2, 3) and p(3, 3), 5 at p(2, 2)
+// and p(3, 4)), then the pair p(2, 3)-p(2, 2) moved a step away by a second turn (to 3 at p(1, 2), 5 at
+// p(1, 1)). Every single operation there gains nothing, so the greedy alone stops; a chain of two (the move
+// back, gain 0, then the turn back, gain 4) gives the regular cube again: 8 valence-3 corners, the rest 4.
+TEST(QuadValenceFix, MovedDislocationsNeedTheLookAhead) {
+    const int n = 6;
+    PolyMesh cube = subdivided_cube(n);
+    turn_edge_on_side_x0(cube, 2, 2);
+    turn_edge_on_side_x0(cube, 1, 1);
+    const size_t vertices = size_t(6 * n * n + 2), faces = size_t(6 * n * n);
+    EXPECT_EQ(valence_histogram(cube), (std::map<size_t, size_t>{{3, 10}, {4, vertices - 12}, {5, 2}}));
+    expect_closed_manifold(cube, 2);
+
+    QuadValenceOptions greedy;
+    greedy.lookahead_depth = 1;
+    QuadValenceStats st;
+    const PolyMesh stuck = improve_quad_valences(cube, greedy, nullptr, &st);
+    EXPECT_EQ(st.diagonal_collapses + st.edge_rotations, 0u);
+    EXPECT_EQ(irregular(stuck), 12u);
+
+    const std::map<size_t, size_t> regular{{3, 8}, {4, vertices - 8}};
+    for (int depth : {2, QuadValenceOptions{}.lookahead_depth}) {
+        QuadValenceOptions o;
+        o.lookahead_depth = depth;
+        const PolyMesh out = improve_quad_valences(cube, o, nullptr, &st);
+        EXPECT_EQ(valence_histogram(out), regular) << "depth " << depth;
+        EXPECT_EQ(out.face_count(), faces);
+        EXPECT_EQ(st.irregular_after, 8u);
+        EXPECT_GE(st.chains, 1u);
+        expect_closed_manifold(out, 2);
+    }
+}
+
 TEST(QuadValenceFix, RefusesOpenOrNonQuadMeshes) {
     PolyMesh one;
     one.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
@@ -182,4 +249,7 @@ TEST(QuadValenceFix, RefusesOpenOrNonQuadMeshes) {
     QuadValenceOptions bad;
     bad.max_normal_turn_deg = -1.0;
     EXPECT_THROW(improve_quad_valences(subdivided_cube(1), bad), InputError);
+    QuadValenceOptions no_depth;
+    no_depth.lookahead_depth = 0;
+    EXPECT_THROW(improve_quad_valences(subdivided_cube(1), no_depth), InputError);
 }

@@ -416,6 +416,9 @@ PolyMesh improve_quad_valences(const PolyMesh& mesh, const QuadValenceOptions& o
     if (!(options.max_normal_turn_deg >= 0.0 && options.max_normal_turn_deg <= 180.0))
         throw InputError("improve_quad_valences: QuadValenceOptions::max_normal_turn_deg must be in [0, 180], got " +
                          std::to_string(options.max_normal_turn_deg));
+    if (options.lookahead_depth < 1)
+        throw InputError("improve_quad_valences: QuadValenceOptions::lookahead_depth must be at least 1, got " +
+                         std::to_string(options.lookahead_depth));
     EditableQuads m(mesh, options.max_normal_turn_deg, options.max_fold_deg, options.max_crease_deg);
     QuadValenceStats st;
     st.irregular_before = m.irregular_vertices();

@@ -12,7 +12,11 @@
 // edge that already exists, no two vertices merged that share a neighbour beyond the quad's other corners or
 // another face), and where the quads it makes are convex and facing the old ones at the current positions,
 // so the relaxation that follows starts unfolded. Genus and orientation are kept (each operation keeps the
-// Euler characteristic). Serial and deterministic (fixed order: gain, then index).
+// Euler characteristic). When no single operation gains, short chains of operations are tried whose gains
+// add up to more than zero (a look-ahead: the first ones move a valence 3-5 pair, the last cancels it with
+// another, as in Peng et al. 2011's moves of singularity pairs); every operation of a chain passes the checks
+// above at the mesh it is applied to, and a chain that does not pay is undone. Serial and deterministic
+// (fixed order: gain, then index; chains in face order).
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -29,9 +33,11 @@ struct QuadValenceOptions {
     int max_passes = 20;
     // When no single operation gains, chains of up to this many operations, each on the faces the one before
     // touched, whose gains add up to more than zero: the first ones move a valence 3-5 pair (gain 0) until
-    // it meets another it cancels with. Every operation of a chain passes the checks below. 1 = greedy only.
+    // it meets another it cancels with. Every operation of a chain passes the checks below. 1 = greedy only;
+    // the cost grows about tenfold per step (depth 4 adds about 5 % to the voxel step; elephant at 3000 quads:
+    // 770 irregular vertices greedy, 650 at depth 2, 602 at 3, 568 at 4, 564 at 5). At least 1.
     int lookahead_depth = 4;
-    // The lowest total gain a chain may pass through before its end.
+    // The lowest total gain a chain may pass through before its end (gains are even; -2 found no more).
     int lookahead_min_gain = 0;
     // A quad made by an operation must have every corner turning the same way as the quad's normal, and that
     // normal within this angle of the normal of the faces it replaces (degrees).
