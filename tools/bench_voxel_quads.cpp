@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
         else if (key == "fold") o.valence.max_fold_deg = std::atof(value.c_str());
         else if (key == "crease") o.valence.max_crease_deg = std::atof(value.c_str());
         else if (key == "turn") o.valence.max_normal_turn_deg = std::atof(value.c_str());
+        else if (key == "lookahead") o.valence.lookahead_depth = std::atoi(value.c_str());
+        else if (key == "refixes") o.connectivity_refixes = std::atoi(value.c_str());
         else if (key == "features") o.keep_features = value != "0";
         else if (key == "fangle") o.feature_angle_deg = std::atof(value.c_str());
         else if (key == "write") write_path = value;

@@ -558,6 +558,21 @@ TopologyCheck refine_for_topology(const RangeImageSet& images, const SceneSource
     return out;
 }
 
+// How far the mesh's worst corner is from flat or shut (90 at best).
+double worst_corner(const PolyMesh& mesh) {
+    double worst = 90.0;
+    for (size_t f = 0; f < mesh.face_count(); ++f) {
+        const uint32_t n = mesh.face_size(f);
+        const uint32_t* q = mesh.face(f);
+        for (uint32_t c = 0; c < n; ++c) {
+            const Vec3& p = mesh.positions[q[c]];
+            const double a = vector_angle_deg(mesh.positions[q[(c + n - 1) % n]] - p, mesh.positions[q[(c + 1) % n]] - p);
+            worst = std::min(worst, std::min(a, 180.0 - a));
+        }
+    }
+    return worst;
+}
+
 // A few corners per mesh come out nearly flat or folded shut (2-10 degrees: where the relaxation and the moves
 // onto the surface pulled a vertex onto a crease, or between the two sides of a thin part). Each vertex of a
 // corner outside [bad_deg, 180 - bad_deg] tries a few places (its neighbours' mean, its quads' centres, and
@@ -809,8 +824,20 @@ PolyMesh voxel_quad_mesh(const RangeImageSet& images, const SceneSource* surface
                 QuadValenceStats vs2;
                 PolyMesh refixed;
                 std::vector<Vec3> refixed_nets, refixed_mid;
-                if (!fix(fixed, fixed_nets, fixed_mid, refixed, refixed_nets, refixed_mid, vs2, unsnapped)) break;
+                size_t refixed_unsnapped = 0;
+                if (!fix(fixed, fixed_nets, fixed_mid, refixed, refixed_nets, refixed_mid, vs2, refixed_unsnapped)) break;
                 if (vs2.diagonal_collapses + vs2.edge_rotations == 0) break;
+                // The placement starts again from the surface-nets places, where a quad the new operations
+                // made may fold nearly shut beyond what the worst-corner fix mends; then the round is not kept
+                // (candle stand: 25 -> 4 degrees).
+                if (options.worst_corner_deg > 0.0) {
+                    PolyMesh mended_before = fixed, mended_after = refixed;
+                    improve_worst_corners(mended_before, snap ? surface : nullptr, options.worst_corner_deg);
+                    improve_worst_corners(mended_after, snap ? surface : nullptr, options.worst_corner_deg);
+                    const double worst_before = worst_corner(mended_before), worst_after = worst_corner(mended_after);
+                    if (worst_after < worst_before && worst_after < options.worst_corner_deg) break;
+                }
+                unsnapped = refixed_unsnapped;
                 st.diagonal_collapses += vs2.diagonal_collapses;
                 st.edge_rotations += vs2.edge_rotations;
                 st.unsnapped_vertices = unsnapped;
