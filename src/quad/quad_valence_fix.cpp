@@ -357,7 +357,7 @@ public:
     }
 
     // Starts a chain at `first`; true (and the chain applied, its operations in `applied`) when its total
-    // gain comes out positive, else the mesh is left as it was.
+    // gain comes out positive (last first), else the mesh is left as it was.
     bool try_chain(const Operation& first, std::vector<Operation>& applied) {
         const int g = gain(first, options_.lookahead_min_gain);
         if (g == kRefused) return false;
