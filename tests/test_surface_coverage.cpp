@@ -12,30 +12,15 @@
 #include "rangequad/core/error.h"
 #include "rangequad/field/atlas_field.h"
 #include "rangequad/pipeline/pipeline.h"
+#include "broken_meshes.h"
 #include "rangequad/quad/surface_coverage.h"
 #include "rangequad/scene/winding_source.h"
 
 using namespace rangequad;
+using rangequad::test::sheet;
 
 namespace {
 
-// The square [0, s] x [0, s] at z = 0 (or a faceted height field over it), n x n cells of two triangles.
-TriangleMesh sheet(double s, int n, double bump = 0.0) {
-    TriangleMesh m;
-    for (int j = 0; j <= n; ++j)
-        for (int i = 0; i <= n; ++i) {
-            const double x = s * i / n, y = s * j / n;
-            const double z = bump * s * std::sin(5.0 * x / s) * std::cos(4.0 * y / s);
-            m.vertices.push_back(Vec3(x, y, z));
-        }
-    auto id = [&](int i, int j) { return uint32_t(j * (n + 1) + i); };
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
-            m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-        }
-    return m;
-}
 
 RangeImageSet images_of(const TriangleMesh& mesh, int resolution, std::unique_ptr<SceneSource>* keep = nullptr) {
     MeshRepairOptions repair;

@@ -429,22 +429,6 @@ TriangleMesh faces_where(const TriangleMesh& m, Keep keep) {
     return out;
 }
 
-// A wavy n x n height field over the unit square: an open sheet, like a terrain.
-TriangleMesh height_field(int n) {
-    TriangleMesh m;
-    for (int j = 0; j <= n; ++j)
-        for (int i = 0; i <= n; ++i) {
-            const double x = double(i) / n, y = double(j) / n;
-            m.vertices.push_back(Vec3(x, y, 0.08 * std::sin(5 * x) * std::cos(4 * y)));
-        }
-    auto id = [&](int i, int j) { return uint32_t(j * (n + 1) + i); };
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
-            m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-        }
-    return m;
-}
 
 }  // namespace
 
@@ -462,7 +446,7 @@ TEST(WindingNumber, UndecidedFractionTellsOpenSheetsFromSolidsWithHoles) {
     EXPECT_GT(bowl_fraction, capless_fraction);
     EXPECT_LT(bowl_fraction, 0.5);
     // A sheet: w = -1/2 and +1/2 beside it (a jump of 1 around 0), nowhere 0 and 1 (+-0.1 at the border).
-    const TriangleMesh sheet = height_field(20);
+    const TriangleMesh sheet = test::sheet(1.0, 20, 0.08);  // a wavy height field, like a terrain
     EXPECT_GT(undecided_winding_fraction(sheet), 0.9);
     EXPECT_EQ(undecided_winding_fraction(TriangleMesh{}), 0.0);
 

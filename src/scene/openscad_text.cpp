@@ -14,18 +14,13 @@
 #include FT_OUTLINE_H
 
 #include "rangequad/core/error.h"
+#include "shell_quote.h"
 
 namespace rangequad {
 namespace {
 
 // Curves are flattened to within this fraction of the size (0.02 of a stroke of Liberation Sans).
 constexpr double kFlatness = 2e-4;
-
-std::string shell_quote(const std::string& s) {
-    std::string out = "'";
-    for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return out + "'";
-}
 
 // fc-match's answer for the pattern, or empty when it is not installed or finds nothing.
 std::string fc_match(const std::string& pattern) {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "rangequad/core/error.h"
+#include "shell_quote.h"
 #include "rangequad/io/mesh_io.h"
 #include "rangequad/scene/dxf_import.h"
 #include "rangequad/scene/openscad.h"
@@ -853,12 +854,6 @@ bool on_path(const std::string& program) {
     while (std::getline(dirs, dir, ':'))
         if (!dir.empty() && std::filesystem::exists(std::filesystem::path(dir) / program)) return true;
     return false;
-}
-
-std::string shell_quote(const std::string& s) {
-    std::string out = "'";
-    for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return out + "'";
 }
 
 }  // namespace
