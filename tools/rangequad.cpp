@@ -320,7 +320,8 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
     lo.repair.winding.resolution = a.resolution.value_or(AcquisitionOptions{}.resolution);  // one voxel per pixel
     LoadedScene scene = load_scene(a.input, lo);
     if (mesh_components) *mesh_components = scene.mesh_components;
-    if (open_surface) *open_surface = a.open || scene.open_surface;
+    const bool open = a.open || scene.open_surface;  // asked for, or found by the repair
+    if (open_surface) *open_surface = open;
     AcquisitionOptions ao;
     apply_acquisition_settings(scene.acquisition, ao);
     apply_acquisition_settings({a.views, a.resolution, a.margin}, ao);
@@ -331,7 +332,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
         // A coarse rendering gives the surface area, the area the quad size, the quad size the resolution.
         const MeshResolution m = resolution_for_mesh(*scene.source, ao, auto_resolution->quad_size,
                                                      auto_resolution->quads > 0.0 ? auto_resolution->quads : kDefaultTargetQuads,
-                                                     scene.open_surface || a.open ? 0 : auto_resolution->max_param_samples);
+                                                     open ? 0 : auto_resolution->max_param_samples);
         ao.resolution = m.quads.resolution;
         const double h = m.quads.quad_size, area = m.quads.area;
         if (!a.quiet)
@@ -340,7 +341,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
                         ao.resolution, h, area, area / (h * h), m.pixels_per_quad, m.expected_samples);
         const bool over_budget = auto_resolution->max_param_samples > 0 &&
                                  m.expected_samples > kSkipRenderMargin * double(auto_resolution->max_param_samples);
-        if (skipped && auto_resolution->voxel_may_skip_render && !scene.open_surface && scene.source->has_distance() &&
+        if (skipped && auto_resolution->voxel_may_skip_render && !open && scene.source->has_distance() &&
             (auto_resolution->voxel_only || over_budget)) {
             *skipped = {true, h, m.expected_samples, ao.resolution};
             if (!a.quiet) std::printf("views not rendered: voxel quads need only the source's distance\n");
@@ -364,7 +365,7 @@ RangeImageSet obtain_range_images(const InputArgs& a, std::unique_ptr<SceneSourc
         std::printf("%d views at %d px across, pixel spacing %.6g: %zu rays, %zu hits in %.2f s (%.2f M hits/s)\n",
                     ao.views, ao.resolution, rep.pixel_spacing, rep.rays, rep.hits, rep.seconds,
                     rep.seconds > 0 ? double(rep.hits) / rep.seconds * 1e-6 : 0.0);
-        if (rep.unpaired_rays && !(open_surface && *open_surface))  // an open surface is seen once per ray
+        if (rep.unpaired_rays && !open)  // an open surface is seen once per ray
             std::printf("warning: %zu rays had hits that do not pair up into enter/leave (open or broken surface)\n",
                         rep.unpaired_rays);
         if (rep.dropped_hits) std::printf("note: %zu hits beyond --max-hits were dropped\n", rep.dropped_hits);

@@ -2,7 +2,6 @@
 #include "rangequad/quad/voxel_quads.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <array>
 #include <chrono>
 #include <optional>

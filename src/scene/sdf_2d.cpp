@@ -54,10 +54,10 @@ private:
 
 class Polygon2 final : public Sdf2Node {
 public:
-    explicit Polygon2(std::vector<std::vector<Vec2>> rings) : rings_(std::move(rings)) {
-        for (const auto& r : rings_)
+    explicit Polygon2(const std::vector<std::vector<Vec2>>& rings) {
+        for (const auto& r : rings)
             for (const auto& v : r) box_.extend(v), reach_ = std::max(reach_, v.norm());
-        for (const auto& ring : rings_)
+        for (const auto& ring : rings)
             for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) edges_.push_back({ring[j], ring[i]});
         if (edges_.size() > kDirectEdges) build_index();
     }
@@ -165,7 +165,6 @@ private:
         return best;
     }
 
-    std::vector<std::vector<Vec2>> rings_;
     Box2 box_;
     double reach_ = 0.0;
     std::vector<Edge> edges_;

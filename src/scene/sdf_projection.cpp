@@ -105,8 +105,8 @@ Sdf2Ptr make_projection_2d(SdfNodePtr solid, bool cut) {
     if (!b.min().allFinite() || !b.max().allFinite())
         throw InputError("projection(): the solid is unbounded (a half-space)");
     const Box2 box(b.min().head<2>(), b.max().head<2>());
-    const double reach = std::max({box.min().norm(), box.max().norm(), Vec2(box.min().x(), box.max().y()).norm(),
-                                   Vec2(box.max().x(), box.min().y()).norm()});
+    // The box's corner farthest from the origin bounds every boundary point's distance to it.
+    const double reach = box.min().cwiseAbs().cwiseMax(box.max().cwiseAbs()).norm();
     if (cut) return std::make_shared<Slice2>(std::move(solid), box, reach);
     return std::make_shared<Shadow2>(*solid, b, reach);
 }

@@ -305,7 +305,13 @@ RepairedMesh make_repaired_mesh_source(TriangleMesh mesh, const MeshRepairOption
                             : "repair: none (--repair none; " + problems + ")";
         return out;
     }
-    out.source = make_winding_source(mesh, repair.winding, name);
+    if (cleaned) {  // already cleaned for the undecided-winding measure: not again
+        WindingSourceOptions wo = repair.winding;
+        wo.clean = false;
+        out.source = make_winding_source(*cleaned, wo, name);
+    } else {
+        out.source = make_winding_source(mesh, repair.winding, name);
+    }
     out.winding = true;
     out.summary = "repair: winding number (" + problems + ")";
     if (out.undecided_winding >= 0) {

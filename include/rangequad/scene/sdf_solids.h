@@ -40,7 +40,7 @@ struct ConvexSolidOptions {
 // The polytope {x : n_i . x <= h(n_i)} over the directions: it contains K and touches it in every direction.
 // f = max_i (n_i . x - h(n_i)): 1-Lipschitz, the exact signed distance of the polytope inside and on faces.
 // Beyond the box grown by 5% the box distance is returned instead (cheaper; a lower bound on the distance, so a
-// safe march step, though not continuous with the inner value). make_polyhedron culls the same way.
+// safe march step, though not continuous with the inner value).
 SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOptions& options = {});
 
 // The hull of equal spheres (radius r >= 0 about `centres`): the points within r of the convex hull K of the
@@ -51,9 +51,8 @@ SdfNodePtr make_convex_solid(const ConvexSupport& solid, const ConvexSolidOption
 // for none, or for a negative or non-finite radius).
 SdfNodePtr make_rounded_hull(std::vector<Vec3> centres, double radius);
 
-// A closed triangle mesh as an exact solid: the distance to the nearest triangle, negative where the
-// generalized winding number has magnitude > 1/2 (either orientation). O(triangles) per evaluation: meant for
-// the small polyhedra written by hand. Throws InputError for no triangles or bad indices.
+// OpenSCAD's polyhedron(): make_mesh_solid (below) of its triangles, after the checks that name its faces and
+// points. Throws InputError for no triangles, bad indices or points that are not finite.
 SdfNodePtr make_polyhedron(const TriangleMesh& mesh);
 
 // A triangle mesh of any size as a solid (OpenSCAD's import() of STL, OFF, OBJ): the distance to the nearest
